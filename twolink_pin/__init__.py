@@ -1,0 +1,42 @@
+"""twolink-pin: robot arms with torsion springs on their joints, on Pinocchio.
+
+Start with :func:`load_arm` (a URDF path or text, :class:`TwoLinkParameters`, or
+``"erd:NAME"``), then use the :class:`Arm`'s dynamics and energies.
+"""
+
+from .arm import Arm
+from .energy import Energy
+from .errors import (
+    ParameterError,
+    PhysicsWarning,
+    SimulationError,
+    StateError,
+    TrajectoryFileError,
+    TwoLinkError,
+    TwoLinkWarning,
+    URDFError,
+    URDFWarning,
+)
+from .loading import load_arm
+from .parameters import INERTIA_READINGS, Spring, TwoLinkParameters
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "INERTIA_READINGS",
+    "Arm",
+    "Energy",
+    "ParameterError",
+    "PhysicsWarning",
+    "SimulationError",
+    "Spring",
+    "StateError",
+    "TrajectoryFileError",
+    "TwoLinkError",
+    "TwoLinkParameters",
+    "TwoLinkWarning",
+    "URDFError",
+    "URDFWarning",
+    "__version__",
+    "load_arm",
+]

@@ -1,0 +1,76 @@
+"""Argument helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from ..errors import ParameterError
+from ..parameters import Spring, TwoLinkParameters
+
+
+def resolve_source(text: str) -> Any:
+    """A CLI SOURCE: ``paper`` / ``paper:READING`` give :class:`TwoLinkParameters`;
+    anything else (a path, ``erd:NAME``) is passed to :func:`load_arm` as it is."""
+    if text == "paper" or text.startswith("paper:"):
+        reading = text.partition(":")[2] or "printed"
+        return TwoLinkParameters.paper(reading)  # type: ignore[arg-type]
+    return text
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise ParameterError(f"{what}: {text!r} is not a number", name=what, value=text) from err
+    if not math.isfinite(value):
+        raise ParameterError(f"{what}: {text!r} is not finite", name=what, value=text)
+    return value
+
+
+def parse_spring(text: str) -> tuple[str, Spring]:
+    """``JOINT=K[:Q0]`` -> (joint, Spring(K [N m/rad], Q0 [rad]))."""
+    joint, sep, rest = text.partition("=")
+    if not sep or not joint:
+        raise ParameterError(f"--spring {text!r}: expected JOINT=K[:Q0]", name="--spring", value=text)
+    k_text, _, q0_text = rest.partition(":")
+    k = _number(k_text, f"--spring {joint} stiffness")
+    q0 = _number(q0_text, f"--spring {joint} rest angle") if q0_text else 0.0
+    return joint, Spring(k, q0)
+
+
+def parse_damping(text: str) -> tuple[str, float]:
+    """``JOINT=D`` -> (joint, D [N m s/rad])."""
+    joint, sep, value = text.partition("=")
+    if not sep or not joint:
+        raise ParameterError(f"--damping {text!r}: expected JOINT=D", name="--damping", value=text)
+    return joint, _number(value, f"--damping {joint}")
+
+
+def parse_vector(text: str, what: str) -> list[float]:
+    """``"a,b,c"`` -> [a, b, c]."""
+    return [_number(part, what) for part in text.replace(" ", "").split(",") if part != ""]
+
+
+def add_arm_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--spring``, ``--damping`` and ``--gravity``, the overrides of :func:`load_arm`."""
+    parser.add_argument("--spring", action="append", default=[], metavar="JOINT=K[:Q0]",
+                        help="spring on JOINT: stiffness K [N m/rad], rest angle Q0 [rad] (repeatable)")
+    parser.add_argument("--damping", action="append", default=[], metavar="JOINT=D",
+                        help="viscous damping on JOINT [N m s/rad] (repeatable)")
+    parser.add_argument("--gravity", type=str, default=None, metavar="G",
+                        help="gravity magnitude along world -z [m/s^2]")
+
+
+def arm_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments of :func:`load_arm` from the parsed overrides."""
+    out: dict[str, Any] = {}
+    if args.spring:
+        out["springs"] = dict(parse_spring(s) for s in args.spring)
+    if args.damping:
+        out["damping"] = dict(parse_damping(d) for d in args.damping)
+    if args.gravity is not None:
+        out["gravity"] = _number(args.gravity, "--gravity")
+    return out
+

@@ -1,0 +1,74 @@
+"""``twolink info SOURCE``: what the library reads from an arm description."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+
+import numpy as np
+
+from ..loading import load_arm
+from ._common import add_arm_arguments, arm_overrides
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "info",
+        help="show an arm's joints, inertias, springs, damping and static torque",
+        description="Print what the library reads from SOURCE (a URDF path, 'erd:NAME', or 'paper[:READING]').",
+    )
+    parser.add_argument("source", metavar="SOURCE")
+    add_arm_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ._common import resolve_source
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        arm = load_arm(resolve_source(args.source), **arm_overrides(args))
+    q = np.zeros(arm.nv)
+    static = arm.inverse_dynamics(q, q, q)
+    joints = arm.describe()
+    if args.json:
+        print(json.dumps({
+            "source": arm.source,
+            "gravity": arm.gravity,
+            "total_mass": arm.total_mass(),
+            "tip_frame": arm.tip_frame,
+            "joints": [
+                {
+                    "name": j.name, "type": j.type, "axis": j.axis, "child_link": j.child_link,
+                    "mass": j.mass, "com": j.com, "inertia": j.inertia,
+                    "stiffness": j.spring.stiffness, "rest_angle": j.spring.rest_angle,
+                    "damping": j.damping, "static_torque_at_zero": float(static[i]),
+                }
+                for i, j in enumerate(joints)
+            ],
+            "warnings": [str(w.message) for w in caught],
+        }, indent=2))
+        return 0
+    print(f"source      {arm.source}")
+    print(f"joints      {arm.nv}  (tip frame: {arm.tip_frame})")
+    print(f"gravity     {arm.gravity:g} m/s^2 along world -z")
+    print(f"total mass  {arm.total_mass():.6g} kg")
+    header = (f"{'joint':<20} {'type':<10} {'axis':<16} {'mass [kg]':>10} {'com [m]':<26} "
+              f"{'Izz_c [kg m^2]':>14} {'k [N m/rad]':>12} {'q0 [rad]':>10} {'d [N m s/rad]':>14} {'tau(q=0) [N m]':>15}")
+    print(header)
+    print("-" * len(header))
+    for i, j in enumerate(joints):
+        axis = np.asarray(j.axis)
+        izz = float(axis @ np.asarray(j.inertia) @ axis)
+        print(
+            f"{j.name:<20} {j.type:<10} {' '.join(f'{a:+.2f}' for a in j.axis):<16} {j.mass:>10.6g} "
+            f"{' '.join(f'{c:+.4f}' for c in j.com):<26} {izz:>14.6g} {j.spring.stiffness:>12.6g} "
+            f"{j.spring.rest_angle:>10.6g} {j.damping:>14.6g} {static[i]:>15.6g}"
+        )
+    print("(mass, com and inertia are of the body each joint carries, fixed children merged; "
+          "Izz_c is the centroidal inertia about the joint axis)")
+    for w in caught:
+        print(f"warning: {w.message}")
+    return 0

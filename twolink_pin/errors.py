@@ -1,0 +1,114 @@
+"""The library's exception and warning hierarchy.
+
+Every error the library raises on purpose derives from :class:`TwoLinkError`, so a
+caller can catch one class.  Subclasses carry the offending item in their fields
+(``source``, ``joint``, ``value``) as well as in their message.  Errors from the
+libraries below (Pinocchio, urdfdom, SciPy, NumPy) are chained with
+``raise ... from err`` and never reach the user bare.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class TwoLinkError(Exception):
+    """Root of every error raised by :mod:`twolink_pin`."""
+
+
+class ParameterError(TwoLinkError, ValueError):
+    """A physical parameter is missing, non-finite or out of its range.
+
+    Attributes:
+        name: The parameter's name, e.g. ``"m1"`` or ``"springs[joint2].stiffness"``.
+        value: The value that was refused.
+    """
+
+    def __init__(self, message: str, *, name: str | None = None, value: Any = None):
+        super().__init__(message)
+        self.name = name
+        self.value = value
+
+
+class StateError(TwoLinkError, ValueError):
+    """A state, torque or time argument has the wrong shape or a non-finite entry.
+
+    Attributes:
+        name: The argument's name, e.g. ``"q"``.
+        expected: What was expected, e.g. ``"shape (2,)"``.
+        value: The value (or its shape) that was refused.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        name: str | None = None,
+        expected: str | None = None,
+        value: Any = None,
+    ):
+        super().__init__(message)
+        self.name = name
+        self.expected = expected
+        self.value = value
+
+
+class URDFError(TwoLinkError, ValueError):
+    """A URDF cannot be read, is unsafe, or describes an arm the library refuses.
+
+    Attributes:
+        source: The file path or a short description of the URDF text.
+        element: The link or joint concerned, when there is one.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, element: str | None = None):
+        super().__init__(message)
+        self.source = source
+        self.element = element
+
+
+class SimulationError(TwoLinkError, RuntimeError):
+    """A simulation produced a non-finite state or torque, or could not be set up.
+
+    Attributes:
+        time: The time [s] at which the problem appeared, when known.
+        quantity: The quantity that went bad (``"q"``, ``"v"``, ``"tau"``, ...).
+        partial: The trajectory up to the failure, when one exists.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float | None = None,
+        quantity: str | None = None,
+        partial: Any = None,
+    ):
+        super().__init__(message)
+        self.time = time
+        self.quantity = quantity
+        self.partial = partial
+
+
+class TrajectoryFileError(TwoLinkError, ValueError):
+    """A saved trajectory is corrupt, unsafe (pickled objects) or does not match the arm.
+
+    Attributes:
+        path: The file concerned.
+    """
+
+    def __init__(self, message: str, *, path: str | None = None):
+        super().__init__(message)
+        self.path = path
+
+
+class TwoLinkWarning(UserWarning):
+    """Root of every warning issued by :mod:`twolink_pin`."""
+
+
+class PhysicsWarning(TwoLinkWarning):
+    """A value is accepted but physically unusual (e.g. a centre of mass off the link)."""
+
+
+class URDFWarning(TwoLinkWarning):
+    """A URDF value is accepted but cannot be honoured (e.g. joint friction)."""

@@ -1,0 +1,252 @@
+"""Building an :class:`~twolink_pin.arm.Arm` from a URDF file, URDF text, parameters or
+a robot shipped by example-robot-data (``"erd:NAME"``)."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ._native_output import capture_stderr
+from .arm import Arm
+from .errors import ParameterError, URDFError
+from .parameters import Spring, TwoLinkParameters
+from .urdf_reader import read_urdf
+from .urdf_writer import twolink_urdf
+
+DEFAULT_GRAVITY = 9.81  # [m/s^2], for a URDF (which carries no gravity)
+
+Source = str | os.PathLike | TwoLinkParameters
+SpringsArg = Mapping[str, Spring] | Sequence[Spring | None] | None
+DampingArg = Mapping[str, float] | Sequence[float] | None
+
+
+def example_robot_data_dir() -> Path:
+    """The ``robots`` folder of the installed example-robot-data package."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as err:
+        raise URDFError(
+            "example-robot-data is not installed; 'pip install example-robot-data' to use erd: sources",
+            source="erd:",
+        ) from err
+    path = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    if not path.is_dir():
+        raise URDFError(f"example-robot-data has no robots folder at {path}", source="erd:")
+    return path
+
+
+def example_robot_names() -> list[str]:
+    """Names accepted after ``erd:`` (URDF file stems of example-robot-data)."""
+    return sorted({p.stem for p in example_robot_data_dir().glob("*/urdf/*.urdf")})
+
+
+def _find_erd(name: str) -> Path:
+    robots = example_robot_data_dir()
+    candidates = sorted(robots.glob(f"*/urdf/{name}.urdf")) or sorted(robots.glob(f"*/urdf/{name}_robot.urdf"))
+    if not candidates:
+        names = example_robot_names()
+        close = [n for n in names if name.lower() in n.lower()][:8]
+        hint = f"; similar: {', '.join(close)}" if close else f"; {len(names)} robots are available (e.g. {', '.join(names[:6])})"
+        raise URDFError(f"erd:{name}: no such robot in example-robot-data{hint}", source=f"erd:{name}")
+    return candidates[0]
+
+
+def _read_text(path: Path, label: str) -> str:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError as err:
+        raise URDFError(f"{label}: no such file", source=label) from err
+    except IsADirectoryError as err:
+        raise URDFError(f"{label}: is a directory, expected a URDF file", source=label) from err
+    except OSError as err:
+        raise URDFError(f"{label}: cannot be read ({err.strerror})", source=label) from err
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise URDFError(f"{label}: is not UTF-8 text (byte {err.start})", source=label) from err
+
+
+def resolve_gravity(gravity: float) -> float:
+    """Check a gravity magnitude [m/s^2]."""
+    try:
+        g = float(gravity)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"gravity must be a number, got {gravity!r}", name="gravity", value=gravity) from err
+    if not math.isfinite(g) or g < 0.0:
+        raise ParameterError(f"gravity must be finite and >= 0 m/s^2, got {gravity!r}", name="gravity", value=gravity)
+    return g
+
+
+def resolve_springs(joint_names: Sequence[str], base: Sequence[Spring], override: SpringsArg) -> list[Spring]:
+    """Per-joint springs: ``base`` with ``override`` applied (mapping or full sequence)."""
+    out = list(base)
+    if override is None:
+        return out
+    if isinstance(override, Mapping):
+        for name, spring in override.items():
+            if name not in joint_names:
+                raise ParameterError(
+                    f"springs names unknown joint {name!r}; joints are {', '.join(joint_names)}", name=str(name)
+                )
+            out[list(joint_names).index(name)] = _as_spring(name, spring)
+        return out
+    items = list(override)
+    if len(items) != len(joint_names):
+        raise ParameterError(
+            f"springs must give {len(joint_names)} values (joints {', '.join(joint_names)}), got {len(items)}",
+            name="springs",
+        )
+    return [_as_spring(n, s) for n, s in zip(joint_names, items)]
+
+
+def _as_spring(joint: str, spring: object) -> Spring:
+    if spring is None:
+        return Spring(0.0)
+    if isinstance(spring, Spring):
+        return spring
+    if isinstance(spring, (int, float)):
+        return Spring(float(spring))
+    raise ParameterError(
+        f"springs[{joint}] must be a Spring, a stiffness [N m/rad] or None, got {spring!r}",
+        name=f"springs[{joint}]", value=spring,
+    )
+
+
+def resolve_damping(joint_names: Sequence[str], base: Sequence[float], override: DampingArg) -> np.ndarray:
+    """Per-joint damping [N m s/rad]: ``base`` with ``override`` applied."""
+    out = np.array(base, dtype=float)
+    if override is None:
+        return out
+    if isinstance(override, Mapping):
+        pairs = list(override.items())
+        for name, _ in pairs:
+            if name not in joint_names:
+                raise ParameterError(
+                    f"damping names unknown joint {name!r}; joints are {', '.join(joint_names)}", name=str(name)
+                )
+    else:
+        values = list(np.atleast_1d(np.asarray(override, dtype=object)))
+        if len(values) != len(joint_names):
+            raise ParameterError(
+                f"damping must give {len(joint_names)} values (joints {', '.join(joint_names)}), got {len(values)}",
+                name="damping",
+            )
+        pairs = list(zip(joint_names, values))
+    for name, value in pairs:
+        try:
+            d = float(value)
+        except (TypeError, ValueError) as err:
+            raise ParameterError(f"damping[{name}] must be a number, got {value!r}", name=f"damping[{name}]") from err
+        if not math.isfinite(d) or d < 0.0:
+            raise ParameterError(
+                f"damping[{name}] must be finite and >= 0 N m s/rad, got {value!r}", name=f"damping[{name}]", value=value
+            )
+        out[list(joint_names).index(name)] = d
+    return out
+
+
+def _build(
+    text: str,
+    label: str,
+    *,
+    springs: SpringsArg,
+    damping: DampingArg,
+    gravity: float,
+    parameters: TwoLinkParameters | None,
+    package_dirs: Sequence[str],
+) -> Arm:
+    desc = read_urdf(text, label)
+    try:
+        with capture_stderr() as printed:
+            model = pin.buildModelFromXML(desc.pinocchio_text)
+    except Exception as err:  # Pinocchio raises ValueError/RuntimeError from C++
+        detail = " ".join(printed.text.split()) if printed.text else str(err)
+        raise URDFError(f"{label}: Pinocchio could not build the model ({detail})", source=label) from err
+    if model.nq != model.nv:
+        raise URDFError(
+            f"{label}: the model has {model.nq} coordinates for {model.nv} velocities; "
+            "only revolute and continuous joints with one plain angle are supported",
+            source=label,
+        )
+    by_name = {j.name: j for j in desc.joints}
+    names = [model.names[i] for i in range(1, model.njoints)]
+    infos = [by_name[n] for n in names]
+    model.lowerPositionLimit = np.array([j.lower for j in infos], dtype=float)
+    model.upperPositionLimit = np.array([j.upper for j in infos], dtype=float)
+    tip = desc.tip_link if model.existFrame(desc.tip_link) else model.frames[len(model.frames) - 1].name
+    arm = Arm(
+        model=model,
+        urdf=text,
+        pinocchio_urdf=desc.pinocchio_text,
+        joint_names=names,
+        joint_types=[j.type for j in infos],
+        joint_axes=[j.axis for j in infos],
+        springs=resolve_springs(names, [j.spring or Spring(0.0) for j in infos], springs),
+        damping=resolve_damping(names, [j.damping for j in infos], damping),
+        gravity=gravity,
+        tip_frame=tip,
+        source=label,
+        parameters=parameters,
+        package_dirs=package_dirs,
+    )
+    arm.check_parameters()
+    return arm
+
+
+def load_arm(
+    source: Source,
+    *,
+    springs: SpringsArg = None,
+    damping: DampingArg = None,
+    gravity: float | None = None,
+) -> Arm:
+    """Build an :class:`Arm` from a URDF path, URDF text, parameters or ``"erd:NAME"``.
+
+    Args:
+        source: A path to a ``.urdf`` file; URDF text (a string starting with ``<``);
+            a :class:`TwoLinkParameters` (the planar arm, written to URDF by
+            :func:`~twolink_pin.urdf_writer.twolink_urdf`); or ``"erd:NAME"`` for a robot
+            shipped by example-robot-data (``erd:double_pendulum_simple``, ``erd:ur5``).
+        springs: Overrides of the URDF's spring tags: a mapping joint name ->
+            :class:`Spring` (or stiffness [N m/rad], or ``None`` for none), or a
+            sequence with one entry per joint.
+        damping: Overrides of ``<dynamics damping>`` [N m s/rad], mapping or sequence.
+        gravity: Magnitude of gravity along world -z [m/s^2]. Defaults to the
+            parameters' ``g``, or 9.81 for a URDF.
+
+    Raises:
+        URDFError: the URDF is missing, unsafe, malformed or unsupported.
+        ParameterError: an override is invalid, or the arm's mass matrix is singular.
+    """
+    g = None if gravity is None else resolve_gravity(gravity)
+    if isinstance(source, TwoLinkParameters):
+        params = source if g is None else source.replace(g=g)
+        text = twolink_urdf(params)
+        return _build(text, "<TwoLinkParameters>", springs=springs, damping=damping,
+                      gravity=params.g, parameters=params, package_dirs=())
+    if isinstance(source, os.PathLike):
+        source = os.fspath(source)
+    if not isinstance(source, str):
+        raise URDFError(
+            f"source must be a URDF path, URDF text, TwoLinkParameters or 'erd:NAME', got {type(source).__name__}",
+            source=repr(source)[:60],
+        )
+    gravity_value = DEFAULT_GRAVITY if g is None else g
+    if source.lstrip().startswith("<"):
+        return _build(source, "<URDF text>", springs=springs, damping=damping,
+                      gravity=gravity_value, parameters=None, package_dirs=())
+    if source.startswith("erd:"):
+        path = _find_erd(source[4:])
+        package_dirs = (str(example_robot_data_dir().parent.parent),)
+        return _build(_read_text(path, source), source, springs=springs, damping=damping,
+                      gravity=gravity_value, parameters=None, package_dirs=package_dirs)
+    path = Path(source)
+    text = _read_text(path, str(path))
+    return _build(text, str(path), springs=springs, damping=damping,
+                  gravity=gravity_value, parameters=None, package_dirs=(str(path.resolve().parent),))

@@ -1,0 +1,263 @@
+"""Integrating one motion with SciPy, with an energy ledger carried along."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict
+
+import numpy as np
+import pinocchio as pin
+import scipy.integrate
+from numpy.typing import ArrayLike
+
+from .arm import Arm
+from .energy import Energy
+from .errors import SimulationError, StateError
+from .trajectory import Trajectory, TrajectoryMetadata
+
+TorqueFunction = Callable[[float, np.ndarray, np.ndarray], ArrayLike]
+
+METHODS: dict[str, type[scipy.integrate.OdeSolver]] = {
+    "RK23": scipy.integrate.RK23,
+    "RK45": scipy.integrate.RK45,
+    "DOP853": scipy.integrate.DOP853,
+    "Radau": scipy.integrate.Radau,
+    "BDF": scipy.integrate.BDF,
+    "LSODA": scipy.integrate.LSODA,
+}
+
+
+class _NonFinite(Exception):
+    def __init__(self, time: float, quantity: str, value: np.ndarray):
+        super().__init__(time, quantity)
+        self.time = time
+        self.quantity = quantity
+        self.value = value
+
+
+def _sample_times(t_final: float, samples: int | None, t_eval: ArrayLike | None) -> np.ndarray:
+    if samples is not None and t_eval is not None:
+        raise StateError("give samples or t_eval, not both", name="samples")
+    if t_eval is not None:
+        times = np.asarray(t_eval, dtype=float)
+        if times.ndim != 1 or times.size == 0:
+            raise StateError(f"t_eval must be a non-empty 1-D array, got shape {times.shape}", name="t_eval")
+        if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_final:
+            raise StateError(
+                f"t_eval must be finite, strictly increasing and within [0, {t_final}] s", name="t_eval"
+            )
+        return times
+    if samples is None:
+        samples = max(2, int(np.ceil(t_final / 0.01)) + 1)
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise StateError(f"samples must be an integer >= 2, got {samples!r}", name="samples", value=samples)
+    return np.linspace(0.0, t_final, int(samples))
+
+
+def simulate(
+    arm: Arm,
+    q0: ArrayLike,
+    v0: ArrayLike,
+    t_final: float,
+    *,
+    samples: int | None = None,
+    t_eval: ArrayLike | None = None,
+    torque: TorqueFunction | None = None,
+    method: str | type[scipy.integrate.OdeSolver] = "DOP853",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    **options: object,
+) -> Trajectory:
+    """Integrate the arm's motion from (q0, v0) over [0, t_final] s.
+
+    The state is ``x = [q, v, dissipated, input_work]`` of size ``2 nv + 2``:
+
+    .. math::
+
+        \\dot q = v, \\quad \\dot v = \\mathrm{ABA}(q, v, \\tau - K (q - q_0) - D v),
+        \\quad \\dot W_d = v^T D v, \\quad \\dot W_\\tau = \\tau^T v
+
+    so that ``E(t) + W_d(t) - W_tau(t) = E(0)`` holds to the integrator's accuracy.
+
+    Args:
+        arm: The arm.
+        q0: Initial angles [rad], shape ``(nv,)``.
+        v0: Initial velocities [rad/s], shape ``(nv,)``.
+        t_final: End time [s], > 0.
+        samples: Number of evenly spaced samples from 0 to t_final inclusive (the
+            paper's run has 921). Default: one every 10 ms.
+        t_eval: Explicit sample times [s] (instead of ``samples``).
+        torque: Input torque ``torque(t, q, v) -> tau`` [N m], shape ``(nv,)``.
+        method: A SciPy ``solve_ivp`` method name (``"DOP853"``, ``"RK45"``, ``"RK23"``,
+            ``"Radau"``, ``"BDF"``, ``"LSODA"``) or an ``OdeSolver`` subclass.
+        rtol: Relative tolerance.
+        atol: Absolute tolerance.
+        **options: Passed to the SciPy solver (e.g. ``max_step``, ``first_step``).
+
+    Returns:
+        A :class:`Trajectory` with ``success``, ``message`` and ``nfev`` like SciPy's
+        result. When the solver gives up, ``success`` is False and the samples stop at
+        the last time reached.
+
+    Raises:
+        StateError: bad initial state, times or options.
+        SimulationError: the state, acceleration or torque became non-finite; it names
+            the time and the quantity and carries the trajectory up to that point in
+            ``partial``.
+    """
+    q0 = arm._vector("q0", q0)
+    v0 = arm._vector("v0", v0)
+    try:
+        t_final = float(t_final)
+    except (TypeError, ValueError) as err:
+        raise StateError(f"t_final must be a number of seconds, got {t_final!r}", name="t_final") from err
+    if not np.isfinite(t_final) or t_final <= 0.0:
+        raise StateError(f"t_final must be finite and > 0 s, got {t_final!r}", name="t_final", value=t_final)
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+            raise StateError(f"{name} must be a positive number, got {tol!r}", name=name, value=tol)
+    if isinstance(method, str):
+        if method not in METHODS:
+            raise StateError(
+                f"unknown method {method!r}; expected one of {', '.join(METHODS)} or an OdeSolver subclass",
+                name="method", value=method,
+            )
+        solver_class = METHODS[method]
+        method_name = method
+    elif isinstance(method, type) and issubclass(method, scipy.integrate.OdeSolver):
+        solver_class = method
+        method_name = method.__name__
+    else:
+        raise StateError(f"method must be a name or an OdeSolver subclass, got {method!r}", name="method")
+    times = _sample_times(t_final, samples, t_eval)
+
+    nv = arm.nv
+    model = arm.model
+    data = model.createData()
+    k, q_rest, d = arm.stiffness, arm.rest_angles, arm.damping
+    zeros = np.zeros(nv)
+
+    def input_torque(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        if torque is None:
+            return zeros
+        try:
+            tau = np.asarray(torque(t, q.copy(), v.copy()), dtype=float)
+        except (TypeError, ValueError) as err:
+            raise StateError(f"torque(t, q, v) at t = {t:.6g} s did not return numbers: {err}", name="torque") from err
+        if tau.shape != (nv,):
+            raise StateError(
+                f"torque(t, q, v) must return shape ({nv},), got {tau.shape} at t = {t:.6g} s",
+                name="torque", expected=f"shape ({nv},)", value=tau.shape,
+            )
+        if not np.all(np.isfinite(tau)):
+            raise _NonFinite(t, "tau", tau)
+        return tau
+
+    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        q, v = x[:nv], x[nv : 2 * nv]
+        if not np.all(np.isfinite(x[: 2 * nv])):
+            raise _NonFinite(t, "q" if not np.all(np.isfinite(q)) else "v", x[: 2 * nv])
+        tau = input_torque(t, q, v)
+        a = pin.aba(model, data, q, v, tau - k * (q - q_rest) - d * v)
+        if not np.all(np.isfinite(a)):
+            raise _NonFinite(t, "a", np.array(a))
+        out = np.empty_like(x)
+        out[:nv] = v
+        out[nv : 2 * nv] = a
+        out[2 * nv] = float(np.dot(d * v, v))
+        out[2 * nv + 1] = float(np.dot(tau, v))
+        return out
+
+    x0 = np.concatenate([q0, v0, [0.0, 0.0]])
+    metadata = TrajectoryMetadata(
+        joint_names=arm.joint_names,
+        urdf=arm.urdf,
+        source=arm.source,
+        parameters=None if arm.parameters is None else asdict(arm.parameters),
+        stiffness=tuple(float(x) for x in k),
+        rest_angles=tuple(float(x) for x in q_rest),
+        damping=tuple(float(x) for x in d),
+        gravity=arm.gravity,
+        method=method_name,
+        rtol=float(rtol),
+        atol=float(atol),
+        has_torque=torque is not None,
+    )
+
+    sampled: list[np.ndarray] = []
+    sample_times: list[float] = []
+    next_index = 0
+    if times[0] == 0.0:
+        sampled.append(x0.copy())
+        sample_times.append(0.0)
+        next_index = 1
+    solver = None
+    nfev = 0
+
+    def build(success: bool, message: str) -> Trajectory:
+        return _assemble(arm, np.array(sample_times), np.array(sampled).reshape(-1, 2 * nv + 2),
+                         torque, success, message, nfev, metadata)
+
+    try:
+        try:
+            solver = solver_class(rhs, 0.0, x0, t_final, rtol=rtol, atol=atol, **options)
+        except TypeError as err:
+            raise StateError(f"bad solver option for {method_name}: {err}", name="options") from err
+        message = "The solver successfully reached the end of the integration interval."
+        while solver.status == "running":
+            step_message = solver.step()
+            nfev = solver.nfev
+            if solver.status == "failed":
+                message = str(step_message)
+                break
+            t_old, t_new = solver.t_old, solver.t
+            end = next_index
+            while end < len(times) and times[end] <= t_new:
+                end += 1
+            if end > next_index:
+                dense = solver.dense_output()
+                for ti in times[next_index:end]:
+                    sampled.append(dense(ti) if ti != t_new else solver.y.copy())
+                    sample_times.append(float(ti))
+                next_index = end
+            del t_old
+        nfev = solver.nfev
+    except _NonFinite as bad:
+        nfev = 0 if solver is None else solver.nfev
+        partial = build(False, f"non-finite {bad.quantity} at t = {bad.time:.9g} s") if sampled else None
+        raise SimulationError(
+            f"the simulation stopped at t = {bad.time:.9g} s: {bad.quantity} became non-finite "
+            f"({np.array2string(np.asarray(bad.value), precision=4)})",
+            time=bad.time, quantity=bad.quantity, partial=partial,
+        ) from None
+    success = solver.status == "finished"
+    return build(success, message)
+
+
+def _assemble(
+    arm: Arm,
+    t: np.ndarray,
+    x: np.ndarray,
+    torque: TorqueFunction | None,
+    success: bool,
+    message: str,
+    nfev: int,
+    metadata: TrajectoryMetadata,
+) -> Trajectory:
+    nv = arm.nv
+    q, v = x[:, :nv], x[:, nv : 2 * nv]
+    tau = np.zeros_like(q)
+    a = np.zeros_like(q)
+    kinetic, gravity, spring = (np.zeros(len(t)) for _ in range(3))
+    for i in range(len(t)):
+        if torque is not None:
+            tau[i] = np.asarray(torque(float(t[i]), q[i].copy(), v[i].copy()), dtype=float)
+        a[i] = arm.forward_dynamics(q[i], v[i], tau[i])
+        e = arm.energy(q[i], v[i])
+        kinetic[i], gravity[i], spring[i] = e.kinetic, e.gravity, e.spring
+    energy = Energy(kinetic, gravity, spring, kinetic + gravity + spring)
+    return Trajectory(
+        t=t, q=q, v=v, a=a, tau=tau, energy=energy,
+        dissipated=x[:, 2 * nv], input_work=x[:, 2 * nv + 1],
+        success=success, message=message, nfev=int(nfev), metadata=metadata,
+    )

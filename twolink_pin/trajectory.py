@@ -1,0 +1,135 @@
+"""A recorded motion: samples of state, acceleration, torque and energy, with the
+metadata that lets it be replayed and re-simulated without the original files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .energy import Energy
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class TrajectoryMetadata:
+    """What produced a trajectory.
+
+    Attributes:
+        joint_names: Moving joints, in the order of the columns of ``q``.
+        urdf: The URDF text of the arm (as given, before overrides).
+        source: Where the arm came from (path, ``"erd:NAME"``, ``"<TwoLinkParameters>"``).
+        parameters: The two-link parameters as a dict, when the arm was built from them.
+        stiffness: Spring stiffness per joint [N m/rad].
+        rest_angles: Spring rest angle per joint [rad].
+        damping: Viscous damping per joint [N m s/rad].
+        gravity: Magnitude of gravity along world -z [m/s^2].
+        method: Integrator (a SciPy method name).
+        rtol: Relative tolerance given to the integrator.
+        atol: Absolute tolerance given to the integrator.
+        has_torque: Whether an input torque function drove the motion.
+    """
+
+    joint_names: tuple[str, ...]
+    urdf: str
+    source: str
+    parameters: dict[str, float] | None
+    stiffness: tuple[float, ...]
+    rest_angles: tuple[float, ...]
+    damping: tuple[float, ...]
+    gravity: float
+    method: str
+    rtol: float
+    atol: float
+    has_torque: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-compatible form (tuples as lists)."""
+        return {
+            "joint_names": list(self.joint_names),
+            "urdf": self.urdf,
+            "source": self.source,
+            "parameters": None if self.parameters is None else dict(self.parameters),
+            "stiffness": list(self.stiffness),
+            "rest_angles": list(self.rest_angles),
+            "damping": list(self.damping),
+            "gravity": self.gravity,
+            "method": self.method,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "has_torque": self.has_torque,
+            "extra": dict(self.extra),
+        }
+
+
+def _frozen(x: np.ndarray) -> np.ndarray:
+    arr = np.array(x, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of one motion; arrays are read-only.
+
+    Shapes (N samples, nv joints): ``t (N,)`` [s], ``q (N, nv)`` [rad], ``v (N, nv)``
+    [rad/s], ``a (N, nv)`` [rad/s^2], ``tau (N, nv)`` input torque [N m] (zeros when
+    there was none), ``energy`` an :class:`Energy` of ``(N,)`` arrays [J],
+    ``dissipated (N,)`` energy taken out by damping since t = 0 [J], ``input_work (N,)``
+    work done by the input torque since t = 0 [J].
+
+    Attributes:
+        success: False when the integrator gave up before ``t_final``.
+        message: The integrator's message.
+        nfev: Number of right-hand-side evaluations.
+        metadata: :class:`TrajectoryMetadata`.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    v: FloatArray
+    a: FloatArray
+    tau: FloatArray
+    energy: Energy
+    dissipated: FloatArray
+    input_work: FloatArray
+    success: bool
+    message: str
+    nfev: int
+    metadata: TrajectoryMetadata
+
+    def __post_init__(self) -> None:
+        for name in ("t", "q", "v", "a", "tau", "dissipated", "input_work"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        object.__setattr__(self, "energy", Energy(*(_frozen(e) for e in self.energy)))
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.metadata.joint_names
+
+    @property
+    def nv(self) -> int:
+        return self.q.shape[1]
+
+    def __len__(self) -> int:
+        return self.t.shape[0]
+
+    def energy_balance(self) -> FloatArray:
+        """``E(t) + dissipated(t) - input_work(t) - E(0)`` [J], shape ``(N,)``: zero if exact."""
+        total = self.energy.total
+        return total + self.dissipated - self.input_work - total[0]
+
+    def energy_drift(self) -> float:
+        """Largest relative error of the energy ledger over the run.
+
+        ``max_t |E(t) + dissipated(t) - input_work(t) - E(0)| / scale`` with
+        ``scale = max(|E(0)|, max_t T(t))`` (so a run that starts at E = 0 still has a
+        meaningful scale).  Dimensionless.
+        """
+        balance = self.energy_balance()
+        scale = max(abs(float(self.energy.total[0])), float(np.max(np.abs(self.energy.kinetic))), 1e-300)
+        return float(np.max(np.abs(balance)) / scale)

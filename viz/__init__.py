@@ -1,0 +1,1 @@
+"""meshcat views of recorded motion (installed as ``twolink_pin.viz``)."""
