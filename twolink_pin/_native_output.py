@@ -29,10 +29,7 @@ def capture_stderr() -> Iterator[CapturedOutput]:
     """Redirect fd 2 to a temporary file for the duration of the block."""
     captured = CapturedOutput()
     with _LOCK:
-        try:
-            fd = sys.stderr.fileno()
-        except (AttributeError, OSError, ValueError):
-            fd = 2
+        fd = 2  # native code writes to the process's fd 2, whatever sys.stderr is
         with tempfile.TemporaryFile(mode="w+b") as sink:
             sys.stderr.flush()
             saved = os.dup(fd)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -167,6 +168,7 @@ def _build(
             model = pin.buildModelFromXML(desc.pinocchio_text)
     except Exception as err:  # Pinocchio raises ValueError/RuntimeError from C++
         detail = " ".join(printed.text.split()) if printed.text else str(err)
+        detail = re.sub(r"\s*at line \d+ in \S+", "", detail)
         raise URDFError(f"{label}: Pinocchio could not build the model ({detail})", source=label) from err
     if model.nq != model.nv:
         raise URDFError(

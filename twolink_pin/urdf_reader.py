@@ -310,6 +310,14 @@ def read_urdf(text: str, source: str) -> URDFDescription:
         for child in children[name]:
             depth[child] = depth[name] + 1
             order.append(child)
+    unreachable = [name for name in links if name not in depth]
+    if unreachable:
+        raise URDFError(
+            f"{source}: link(s) {', '.join(unreachable[:5])} cannot be reached from the root link "
+            f"'{roots[0]}' (a loop of joints?)",
+            source=source,
+            element=unreachable[0],
+        )
     leaves = [name for name in order if not children[name]]
     tip_link = max(leaves, key=lambda n: (depth[n], order.index(n)))
 

@@ -1,0 +1,1 @@
+"""twolink-pin test suite."""
