@@ -1,0 +1,106 @@
+"""Argument checks shared by the analysis modules (not public)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..arm import Arm
+from ..errors import ParameterError, StateError
+
+
+def angle_box(arm: Arm, bounds: Sequence[Sequence[float]] | ArrayLike | None,
+              default: tuple[float, float] = (-np.pi, np.pi), name: str = "bounds") -> np.ndarray:
+    """A per-joint interval ``[lo, hi]`` as an array of shape ``(nv, 2)``.
+
+    ``None`` gives ``default`` for every joint; one pair is repeated for every joint.
+    An interval with ``lo >= hi`` (empty or a single point) is refused.
+    """
+    if bounds is None:
+        box = np.tile(np.asarray(default, dtype=float), (arm.nv, 1))
+    else:
+        try:
+            box = np.asarray(bounds, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise StateError(f"{name} must be (lo, hi) pairs [rad], got {bounds!r}", name=name, value=bounds) from err
+        if box.shape == (2,):
+            box = np.tile(box, (arm.nv, 1))
+        if box.shape != (arm.nv, 2):
+            raise StateError(
+                f"{name} must give one (lo, hi) pair per joint ({arm.nv}: {', '.join(arm.joint_names)}), "
+                f"got shape {box.shape}",
+                name=name, expected=f"shape ({arm.nv}, 2)", value=box.shape,
+            )
+    if not np.all(np.isfinite(box)):
+        raise StateError(f"{name} must be finite, got {box.tolist()}", name=name, value=box.tolist())
+    for i, (lo, hi) in enumerate(box):
+        if not lo < hi:
+            raise StateError(
+                f"{name} for joint '{arm.joint_names[i]}' is empty: [{lo:g}, {hi:g}] rad (need lo < hi)",
+                name=name, expected="lo < hi", value=(float(lo), float(hi)),
+            )
+    return box
+
+
+def interval_bounds(arm: Arm, bounds: object, name: str, *, lower_limit: float = -np.inf,
+                    unit: str = "") -> np.ndarray:
+    """Per-joint ``[lo, hi]`` bounds for a design variable, shape ``(nv, 2)``.
+
+    ``bounds`` is ``None`` (no bounds), one ``(lo, hi)`` pair for all joints, a sequence
+    of pairs (``None`` entries mean unbounded) or a mapping joint name -> pair.
+    ``lo > hi`` or ``lo < lower_limit`` is refused with :class:`ParameterError`.
+    """
+    out = np.tile([lower_limit, np.inf], (arm.nv, 1)).astype(float)
+    if bounds is None:
+        return out
+    if isinstance(bounds, dict):
+        unknown = set(bounds) - set(arm.joint_names)
+        if unknown:
+            raise ParameterError(
+                f"{name}: unknown joint(s) {', '.join(sorted(unknown))}; the arm's joints are "
+                f"{', '.join(arm.joint_names)}", name=name, value=sorted(unknown))
+        items = [bounds.get(j) for j in arm.joint_names]
+    else:
+        seq = list(bounds)  # type: ignore[call-overload]
+        if len(seq) == 2 and all(x is None or np.isscalar(x) for x in seq):
+            items = [tuple(seq)] * arm.nv
+        elif len(seq) == arm.nv:
+            items = seq
+        else:
+            raise ParameterError(
+                f"{name} must be one (lo, hi) pair or one per joint ({arm.nv}), got {bounds!r}",
+                name=name, value=bounds)
+    for i, item in enumerate(items):
+        if item is None:
+            continue
+        try:
+            lo, hi = (np.nan if x is None else float(x) for x in item)
+        except (TypeError, ValueError) as err:
+            raise ParameterError(f"{name} for joint '{arm.joint_names[i]}' must be (lo, hi), got {item!r}",
+                                 name=name, value=item) from err
+        lo = lower_limit if np.isnan(lo) else lo
+        hi = np.inf if np.isnan(hi) else hi
+        if lo > hi:
+            raise ParameterError(
+                f"{name} for joint '{arm.joint_names[i]}': lower bound {lo:g}{unit} > upper bound {hi:g}{unit}",
+                name=name, value=(lo, hi))
+        if lo < lower_limit:
+            raise ParameterError(
+                f"{name} for joint '{arm.joint_names[i]}': lower bound {lo:g}{unit} is below {lower_limit:g}{unit}",
+                name=name, value=(lo, hi))
+        out[i] = (lo, hi)
+    return out
+
+
+def positive(value: float, name: str, unit: str = "") -> float:
+    """A finite number > 0, else :class:`StateError`."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as err:
+        raise StateError(f"{name} must be a number{unit and ' [' + unit + ']'}, got {value!r}",
+                         name=name, value=value) from err
+    if not np.isfinite(x) or x <= 0.0:
+        raise StateError(f"{name} must be finite and > 0{unit and ' ' + unit}, got {value!r}", name=name, value=value)
+    return x
