@@ -1,1 +1,17 @@
-"""meshcat views of recorded motion (installed as ``twolink_pin.viz``)."""
+"""meshcat views of recorded motion (installed as ``twolink_pin.viz``).
+
+:func:`export_html` writes one self-contained offline page (the 3D view with its
+animation controls and the angle, velocity and energy plots beside it); :func:`play`
+streams a motion to a meshcat server in real time.
+"""
+
+from .errors import BrowserTimeoutError, TrajectoryMismatchError, ViewerServerError, VizError
+from .html import export_html
+
+__all__ = [
+    "BrowserTimeoutError",
+    "TrajectoryMismatchError",
+    "ViewerServerError",
+    "VizError",
+    "export_html",
+]

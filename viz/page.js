@@ -1,0 +1,123 @@
+// twolink-pin: the offline page of one recorded motion.  The meshcat viewer (inlined
+// before this script) draws the arm and replays its animation; this script loads the
+// scene from the embedded data, draws the plots as SVG, keeps a cursor on them at the
+// animation's time, reveals the tip trail up to that time, and seeks on request
+// (URL fragment "#t=SECONDS", a click on a plot, or window.twolink.seek(t)).
+// It makes no network request.
+(function () {
+  "use strict";
+  var data = JSON.parse(document.getElementById("twolink-data").textContent);
+  var viewer = new MeshCat.Viewer(document.getElementById("scene-pane"));
+  function bytes(b64) {
+    var s = atob(b64), out = new Uint8Array(s.length);
+    for (var i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
+    return out;
+  }
+  data.commands.forEach(function (c) { viewer.handle_command_bytearray(bytes(c)); });
+  var animator = viewer.animator;
+  var t0 = data.t0, duration = data.duration;
+
+  function now() {  // animation time [s] from the start of the motion
+    var a = animator.actions;
+    return a.length ? a[0].time : 0;
+  }
+
+  // ---------------------------------------------------------------- plots (SVG)
+  var NS = "http://www.w3.org/2000/svg", W = 460, H = 170, L = 52, R = 8, T = 22, B = 26;
+  var cursors = [];
+  function el(name, attrs, parent) {
+    var e = document.createElementNS(NS, name);
+    for (var k in attrs) e.setAttribute(k, attrs[k]);
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  function niceTicks(lo, hi, n) {
+    var step = Math.pow(10, Math.floor(Math.log10((hi - lo) / n || 1)));
+    [1, 2, 5, 10].some(function (m) { if ((hi - lo) / (step * m) <= n) { step *= m; return true; } return false; });
+    var out = [];
+    for (var v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-12 ? 0 : v);
+    return out;
+  }
+  var tx = function (t) { return L + (W - L - R) * (t - data.plot_t[0]) / ((data.plot_t[data.plot_t.length - 1] - data.plot_t[0]) || 1); };
+  data.plots.forEach(function (plot) {
+    var box = document.createElement("figure");
+    box.className = "plot";
+    document.getElementById("plots").appendChild(box);
+    var svg = el("svg", {viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": plot.title}, box);
+    var lo = Infinity, hi = -Infinity;
+    plot.series.forEach(function (s) { s.values.forEach(function (v) { if (v < lo) lo = v; if (v > hi) hi = v; }); });
+    if (!(hi > lo)) { lo -= 1; hi += 1; }
+    var pad = 0.05 * (hi - lo); lo -= pad; hi += pad;
+    var ty = function (v) { return T + (H - T - B) * (hi - v) / (hi - lo); };
+    niceTicks(lo, hi, 4).forEach(function (v) {
+      el("line", {x1: L, x2: W - R, y1: ty(v), y2: ty(v), "class": "grid"}, svg);
+      el("text", {x: L - 4, y: ty(v) + 4, "class": "tick", "text-anchor": "end"}, svg).textContent = +v.toPrecision(3);
+    });
+    niceTicks(data.plot_t[0], data.plot_t[data.plot_t.length - 1], 6).forEach(function (t) {
+      el("text", {x: tx(t), y: H - 8, "class": "tick", "text-anchor": "middle"}, svg).textContent = +t.toPrecision(3);
+    });
+    el("text", {x: L, y: 14, "class": "title"}, svg).textContent = plot.title + " [" + plot.unit + "]";
+    var legendX = W - R;
+    plot.series.slice().reverse().forEach(function (s) {
+      var label = el("text", {x: legendX, y: 14, "class": "legend", "text-anchor": "end", fill: s.colour}, svg);
+      label.textContent = s.label;
+      legendX -= 8 + 6.2 * s.label.length;
+      var pts = s.values.map(function (v, i) { return tx(data.plot_t[i]).toFixed(1) + "," + ty(v).toFixed(1); });
+      el("polyline", {points: pts.join(" "), fill: "none", stroke: s.colour, "stroke-width": 1.3}, svg);
+    });
+    el("rect", {x: L, y: T, width: W - L - R, height: H - T - B, "class": "frame"}, svg);
+    cursors.push(el("line", {x1: L, x2: L, y1: T, y2: H - B, "class": "cursor"}, svg));
+    svg.addEventListener("click", function (evt) {
+      var r = svg.getBoundingClientRect(), x = (evt.clientX - r.left) * W / r.width;
+      var first = data.plot_t[0], last = data.plot_t[data.plot_t.length - 1];
+      seek(first + (x - L) / (W - L - R) * (last - first) - t0);
+    });
+  });
+
+  // ---------------------------------------------------------------- trail and time
+  var trail = null, readout = document.getElementById("time-readout");
+  function trailObject() {
+    if (trail === null && data.trail) trail = viewer.scene_tree.find(data.trail.path.split("/").filter(Boolean).concat(["<object>"])).object;
+    return trail;
+  }
+  var shown = -1;
+  function update() {
+    var t = now();
+    if (t !== shown) {
+      shown = t;
+      var x = tx(t0 + t);
+      cursors.forEach(function (c) { c.setAttribute("x1", x); c.setAttribute("x2", x); });
+      readout.textContent = "t = " + (t0 + t).toFixed(2) + " s";
+      var line = trailObject();
+      if (line && line.geometry) {
+        var k = Math.round(t * data.trail.fps), n = Math.round(data.trail.seconds * data.trail.fps);
+        var start = Math.max(0, k - n);
+        line.geometry.setDrawRange(start, k - start + 1);
+        viewer.set_dirty();
+      }
+    }
+    requestAnimationFrame(update);
+  }
+
+  function seek(t) {  // t [s] from the start of the motion; pauses the animation there
+    t = Math.max(0, Math.min(duration, +t || 0));
+    animator.pause();
+    animator.seek(t);
+    animator.display_progress(t);
+    return t;
+  }
+
+  var match = /[#&?]t=([0-9.eE+-]+)/.exec(location.hash + location.search);
+  if (match) seek(parseFloat(match[1]) - t0);
+  window.twolink = {
+    seek: function (t) { return t0 + seek(t - t0); },  // t [s] on the trajectory's clock
+    time: function () { return t0 + now(); },
+    play: function () { animator.play(); },
+    pause: function () { animator.pause(); },
+    // Resolves after two frames are drawn, so that a screenshot shows the current state.
+    drawn: function () { return new Promise(function (ok) { requestAnimationFrame(function () { requestAnimationFrame(function () { ok(t0 + now()); }); }); }); },
+    duration: duration
+  };
+  update();
+  document.body.setAttribute("data-ready", "1");
+})();
