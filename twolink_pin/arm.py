@@ -360,16 +360,14 @@ class Arm:
         for i, name in enumerate(self._joint_names):
             jid = self._model.getJointId(name)
             inertia = self._model.inertias[jid]
-            frame = next(
-                f for f in self._model.frames if f.parentJoint == jid and f.type == pin.FrameType.BODY
-            ) if any(f.parentJoint == jid and f.type == pin.FrameType.BODY for f in self._model.frames) else None
+            body_frames = [f.name for f in self._model.frames if f.parentJoint == jid and f.type == pin.FrameType.BODY]
             axis = self._joint_axes[i]
             out.append(
                 JointSummary(
                     name=name,
                     type=self._joint_types[i],
                     axis=axis,
-                    child_link="" if frame is None else frame.name,
+                    child_link=body_frames[0] if body_frames else "",
                     mass=float(inertia.mass),
                     com=tuple(float(c) for c in inertia.lever),
                     inertia=tuple(tuple(float(x) for x in row) for row in np.array(inertia.inertia)),
