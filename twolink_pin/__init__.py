@@ -5,6 +5,7 @@ Start with :func:`load_arm` (a URDF path or text, :class:`TwoLinkParameters`, or
 """
 
 from .arm import Arm
+from .batch import BatchTrajectory, simulate_batch
 from .energy import Energy
 from .errors import (
     ParameterError,
@@ -25,6 +26,7 @@ __version__ = "0.1.0"
 __all__ = [
     "INERTIA_READINGS",
     "Arm",
+    "BatchTrajectory",
     "Energy",
     "ParameterError",
     "PhysicsWarning",
@@ -39,4 +41,5 @@ __all__ = [
     "URDFWarning",
     "__version__",
     "load_arm",
+    "simulate_batch",
 ]

@@ -1,0 +1,182 @@
+r"""Right-hand sides of the batch integrator: joint accelerations of ``b`` states at once.
+
+Both backends evaluate the arm's equation of motion with springs and damping
+(SPEC.md section 2) for a batch of states ``q, v`` of shape ``(b, nv)``:
+
+.. math::
+
+    a = M(q)^{-1} \bigl(-C(q, v)\,v - G(q) - K (q - q_0) - D v\bigr)
+
+- :class:`ClosedFormBackend`: the planar two-link arm, its closed form written out over
+  NumPy arrays (the same equations as :func:`twolink_pin.closed_form.forward_dynamics`,
+  with the constants folded once).  Runs on the calling thread.
+- :class:`PinocchioBackend`: any arm, on Pinocchio's ``abaInParallel`` over a
+  ``ModelPool`` with the spring and damping torques added as a vectorised joint torque.
+
+Each backend also gives the energies (:class:`~twolink_pin.energy.Energy` of ``(b,)``
+arrays [J]) used at the sample times.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pinocchio as pin
+
+from .. import closed_form
+from ..arm import Arm
+from ..energy import Energy
+from ..errors import StateError
+
+BACKENDS = ("auto", "closed-form", "pinocchio")
+
+#: The Pinocchio backend gives each OpenMP thread at least this many motions: below
+#: that, waking a thread costs more than the ABA calls it takes over.
+MIN_ROWS_PER_THREAD = 64
+
+
+def default_threads() -> int:
+    """Cores this process may run on (``os.sched_getaffinity`` where available)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class ClosedFormBackend:
+    """Accelerations of the planar two-link arm from its closed form, vectorised.
+
+    Requires an arm built from :class:`~twolink_pin.parameters.TwoLinkParameters`
+    (``arm.parameters`` is not ``None``).  ``threads`` is not used: the evaluation is
+    NumPy on one core.
+    """
+
+    name = "closed-form"
+
+    def __init__(self, arm: Arm) -> None:
+        p = arm.parameters
+        if p is None:
+            raise StateError(
+                f"backend 'closed-form' needs an arm built from TwoLinkParameters; {arm.source} is a URDF "
+                "arm (use backend='pinocchio')",
+                name="backend", value="closed-form",
+            )
+        if arm.nv != 2:  # pragma: no cover - parameters imply two joints
+            raise StateError(f"backend 'closed-form' needs 2 joints, {arm.source} has {arm.nv}", name="backend")
+        self.arm = arm
+        self.nv = 2
+        self.params = p.replace(g=arm.gravity) if p.g != arm.gravity else p
+        p = self.params
+        self._m11_0 = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2
+        self._m11_c = 2.0 * p.m2 * p.l1 * p.lc2
+        self._m12_0 = p.m2 * p.lc2**2 + p.I2
+        self._h = p.m2 * p.l1 * p.lc2  # also the cos q2 coefficient of M12
+        self._m22 = p.m2 * p.lc2**2 + p.I2
+        self._g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g
+        self._g2 = p.m2 * p.lc2 * p.g
+        self._k = arm.stiffness.copy()
+        self._rest = arm.rest_angles.copy()
+        self._d = arm.damping.copy()
+        self.has_damping = bool(np.any(self._d != 0.0))
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Joint accelerations [rad/s^2], shape ``(b, 2)``, of states ``(b, 2)``."""
+        q1, q2 = q[:, 0], q[:, 1]
+        v1, v2 = v[:, 0], v[:, 1]
+        c2 = np.cos(q2)
+        h = self._h * np.sin(q2)
+        m11 = self._m11_0 + self._m11_c * c2
+        m12 = self._m12_0 + self._h * c2
+        g12 = self._g2 * np.cos(q1 + q2)
+        r1 = h * v2 * (2.0 * v1 + v2) - self._g1 * np.cos(q1) - g12
+        r2 = -h * v1 * v1 - g12
+        k, rest, d = self._k, self._rest, self._d
+        if k[0] != 0.0:
+            r1 -= k[0] * (q1 - rest[0])
+        if k[1] != 0.0:
+            r2 -= k[1] * (q2 - rest[1])
+        if d[0] != 0.0:
+            r1 -= d[0] * v1
+        if d[1] != 0.0:
+            r2 -= d[1] * v2
+        inv_det = 1.0 / (m11 * self._m22 - m12 * m12)
+        a = np.empty_like(q)
+        a[:, 0] = (self._m22 * r1 - m12 * r2) * inv_det
+        a[:, 1] = (m11 * r2 - m12 * r1) * inv_det
+        return a
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> Energy:
+        """Kinetic, gravity, spring and total energy [J], each ``(b,)``."""
+        return closed_form.energy(self.params, q, v, stiffness=self._k, rest_angle=self._rest)
+
+
+class PinocchioBackend:
+    """Accelerations of any arm from Pinocchio's parallel ABA.
+
+    ``a = ABA(q, v, -K (q - q0) - D v)`` for every column of the ``(nv, b)`` arrays
+    Pinocchio takes (the ``(b, nv)`` C-ordered state arrays, transposed without a
+    copy), on up to ``threads`` OpenMP threads over a ``pin.ModelPool`` of as many
+    datas (fewer for a small batch: at least :data:`MIN_ROWS_PER_THREAD` motions each).
+    """
+
+    name = "pinocchio"
+
+    def __init__(self, arm: Arm, threads: int | None = None) -> None:
+        if arm.model.nq != arm.model.nv:  # pragma: no cover - the loader makes every joint plain
+            raise StateError(
+                f"{arm.source}: backend 'pinocchio' needs nq == nv (plain angles), got nq={arm.model.nq}, "
+                f"nv={arm.model.nv}", name="backend",
+            )
+        self.arm = arm
+        self.nv = arm.nv
+        self.threads = default_threads() if threads is None else int(threads)
+        self._model = arm.model
+        self._data = arm.model.createData()
+        self._pool = pin.ModelPool(arm.model, self.threads)
+        self._k = arm.stiffness.copy()
+        self._rest = arm.rest_angles.copy()
+        self._d = arm.damping.copy()
+        self._has_spring = bool(np.any(self._k != 0.0))
+        self.has_damping = bool(np.any(self._d != 0.0))
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Joint accelerations [rad/s^2], shape ``(b, nv)``, of states ``(b, nv)``."""
+        q = np.ascontiguousarray(q)
+        v = np.ascontiguousarray(v)
+        tau = np.zeros_like(q)
+        if self._has_spring:
+            tau -= self._k * (q - self._rest)
+        if self.has_damping:
+            tau -= self._d * v
+        a = np.empty_like(q)
+        threads = max(1, min(self.threads, q.shape[0] // MIN_ROWS_PER_THREAD))
+        pin.abaInParallel(threads, self._pool, q.T, v.T, tau.T, a.T)
+        return a
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> Energy:
+        """Kinetic, gravity (Pinocchio), spring and total energy [J], each ``(b,)``."""
+        model, data = self._model, self._data
+        b = q.shape[0]
+        kinetic = np.empty(b)
+        gravity = np.empty(b)
+        for i in range(b):
+            kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
+            gravity[i] = pin.computePotentialEnergy(model, data, q[i])
+        spring = 0.5 * np.sum(self._k * (q - self._rest) ** 2, axis=1)
+        return Energy(kinetic, gravity, spring, kinetic + gravity + spring)
+
+
+def make_backend(arm: Arm, backend: str, threads: int | None) -> ClosedFormBackend | PinocchioBackend:
+    """The backend named ``backend`` (``"auto"`` picks the closed form for a two-link arm)."""
+    if backend not in BACKENDS:
+        raise StateError(
+            f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}", name="backend", value=backend,
+        )
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise StateError(f"threads must be an integer >= 1, got {threads!r}", name="threads", value=threads)
+    if backend == "auto":
+        backend = "closed-form" if arm.parameters is not None else "pinocchio"
+    if backend == "closed-form":
+        return ClosedFormBackend(arm)
+    return PinocchioBackend(arm, threads)

@@ -1,0 +1,245 @@
+"""The front end of the batch integrator: :func:`simulate_batch`."""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..arm import Arm
+from ..energy import Energy
+from ..errors import StateError
+from .backends import make_backend
+from .chunking import chunk_rows, chunks
+from .integrators import INTEGRATORS
+from .result import BatchTrajectory
+
+#: ``observe(t, q, v, batch_slice)``: see :func:`simulate_batch`.
+Observer = Callable[[float, np.ndarray, np.ndarray, slice], object]
+
+#: Relative mismatch allowed between ``t_final`` and a whole number of steps ``dt``.
+STEP_ROUNDING = 1e-9
+
+
+def _states(arm: Arm, q0: ArrayLike, v0: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    arrays = []
+    for name, x in (("q0", q0), ("v0", v0)):
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise StateError(f"{name} must be an array of numbers of shape (B, {arm.nv}), got {type(x).__name__}",
+                             name=name, expected=f"shape (B, {arm.nv})") from err
+        if arr.ndim == 1:
+            arr = arr[np.newaxis, :]
+        if arr.ndim != 2 or arr.shape[1] != arm.nv or arr.shape[0] == 0:
+            raise StateError(
+                f"{name} must have shape (B, {arm.nv}) with B >= 1 (joints {', '.join(arm.joint_names)}), "
+                f"got shape {np.shape(x)}", name=name, expected=f"shape (B, {arm.nv})", value=np.shape(x),
+            )
+        arrays.append(arr)
+    q, v = arrays
+    if q.shape[0] != v.shape[0]:
+        if q.shape[0] == 1:
+            q = np.broadcast_to(q, v.shape)
+        elif v.shape[0] == 1:
+            v = np.broadcast_to(v, q.shape)
+        else:
+            raise StateError(f"q0 has {q.shape[0]} rows but v0 has {v.shape[0]}; expected the same B",
+                             name="v0", expected=f"shape ({q.shape[0]}, {arm.nv})", value=v.shape)
+    for name, arr in (("q0", q), ("v0", v)):
+        bad = ~np.all(np.isfinite(arr), axis=1)
+        if np.any(bad):
+            row = int(np.flatnonzero(bad)[0])
+            raise StateError(f"{name} has non-finite entries in {int(bad.sum())} row(s), first row {row}: "
+                             f"{arr[row].tolist()}", name=name, expected="finite values", value=row)
+    return q, v
+
+
+def _steps(t_final: float, dt: float, samples: int) -> tuple[int, int, float, float]:
+    for name, x in (("t_final", t_final), ("dt", dt)):
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x) or x <= 0:
+            raise StateError(f"{name} must be a finite number of seconds > 0, got {x!r}", name=name, value=x)
+    t_final, dt = float(t_final), float(dt)
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise StateError(f"samples must be an integer >= 2, got {samples!r}", name="samples", value=samples)
+    steps = round(t_final / dt)
+    if steps < 1 or abs(steps * dt - t_final) > STEP_ROUNDING * t_final:
+        near = max(1, steps)
+        raise StateError(
+            f"t_final = {t_final!r} s is not a whole number of steps dt = {dt!r} s ({t_final / dt:.9g} steps); "
+            f"choose dt = t_final / N, e.g. {t_final / near!r} s", name="dt", value=dt,
+        )
+    if steps % (samples - 1):
+        raise StateError(
+            f"samples = {samples} needs the {steps} steps to split into {samples - 1} equal intervals; "
+            f"choose samples - 1 dividing {steps} (e.g. {_nearest_divisor(steps, samples - 1) + 1}) or another dt",
+            name="samples", value=samples,
+        )
+    return int(steps), int(steps // (samples - 1)), t_final, t_final / steps
+
+
+def _nearest_divisor(n: int, target: int) -> int:
+    divisors = [d for d in range(1, min(n, 4 * target + 4) + 1) if n % d == 0]
+    return min(divisors, key=lambda d: (abs(d - target), d))
+
+
+def _progress(enabled: bool | None, total: int, label: str):  # noqa: ANN202 - a tqdm bar or None
+    delay = 0.0
+    if enabled is None:  # automatic: a terminal only, and only for runs longer than half a second
+        enabled = bool(getattr(sys.stderr, "isatty", lambda: False)())
+        delay = 0.5
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="motion-step", unit_scale=True, desc=label, file=sys.stderr, delay=delay,
+                leave=False)
+
+
+def simulate_batch(
+    arm: Arm,
+    q0: ArrayLike,
+    v0: ArrayLike,
+    t_final: float,
+    *,
+    dt: float,
+    method: str = "rk4",
+    samples: int = 2,
+    threads: int | None = None,
+    backend: str = "auto",
+    observe: Observer | None = None,
+    chunk_size: int | None = None,
+    progress: bool | None = None,
+) -> BatchTrajectory:
+    r"""Integrate ``B`` free motions of the arm (springs and damping included) with a fixed step.
+
+    .. math::
+
+        \dot q = v, \quad \dot v = M(q)^{-1} \bigl(-C(q, v) v - G(q) - K (q - q_0) - D v\bigr),
+        \quad \dot W_d = v^T D v
+
+    Args:
+        arm: The arm.
+        q0: Initial angles [rad], shape ``(B, nv)`` (a ``(nv,)`` row is one motion; a
+            single row broadcasts against the other argument's B).
+        v0: Initial velocities [rad/s], shape ``(B, nv)``.
+        t_final: End time [s], > 0; a whole number ``N`` of steps ``dt`` within a
+            relative 1e-9 (otherwise :class:`StateError`).  The step actually taken is
+            ``t_final / N``.
+        dt: Step [s].
+        method: A fixed-step method of :data:`~twolink_pin.batch.INTEGRATORS`:
+            ``"rk4"`` (order 4, default), ``"midpoint"`` (order 2), ``"euler"``
+            (order 1), ``"semi-implicit-euler"`` (symplectic, order 1).
+        samples: Number S >= 2 of evenly spaced sample times from 0 to t_final
+            inclusive; ``S - 1`` must divide ``N`` so each sample falls on a step.
+        threads: Threads of the Pinocchio backend (default: the cores this process may
+            use).  The closed form runs on the calling thread and ignores it.
+        backend: ``"closed-form"`` (the planar two-link arm only, NumPy),
+            ``"pinocchio"`` (any arm, ``pin.abaInParallel``) or ``"auto"`` (the closed
+            form when ``arm.parameters`` is not ``None``, else Pinocchio).  The two
+            agree to rounding.
+        observe: Called after every integration step as
+            ``observe(t, q, v, batch_slice)``: ``t`` (float) the time [s] reached,
+            ``k * t_final / N`` for step ``k = 1 .. N`` (not called at t = 0); ``q``,
+            ``v`` read-only ``(b, nv)`` arrays of the state of the motions of the current
+            chunk at ``t``, valid only during the call (copy what you keep);
+            ``batch_slice`` the ``slice`` of rows of the whole batch (of ``q0``) that the
+            chunk holds, so row ``i`` of ``q`` is motion ``batch_slice.start + i``.  Chunks
+            run one after the other, each from t = 0 to t_final, in order of their rows;
+            the calls come from the calling thread.  Its return value is ignored.
+        chunk_size: Motions integrated together (default: as many as fit in about
+            32 MiB of working arrays, see :func:`~twolink_pin.batch.chunking.chunk_rows`).
+            Results do not depend on it.
+        progress: Show a tqdm progress bar on stderr: ``None`` (default) when stderr is a
+            terminal, ``True`` always, ``False`` never.
+
+    Returns:
+        A :class:`BatchTrajectory` with ``t (S,)``, ``q (S, B, nv)``, ``v (S, B, nv)``,
+        ``energy`` (``(S, B)`` arrays), ``dissipated (S, B)`` and ``finite (B,)``.  A
+        motion that blows up does not stop the others: its ``finite`` entry is False.
+
+    Raises:
+        StateError: bad shapes, non-finite initial states, times, method, backend,
+            threads, chunk size, or ``backend="closed-form"`` for an arm that is not
+            the two-link arm.
+    """
+    q_all, v_all = _states(arm, q0, v0)
+    steps, stride, t_final, h = _steps(t_final, dt, samples)
+    if method not in INTEGRATORS:
+        raise StateError(f"unknown method {method!r}; expected one of {', '.join(INTEGRATORS)}",
+                         name="method", value=method)
+    integrator = INTEGRATORS[method]
+    engine = make_backend(arm, backend, threads)
+    if observe is not None and not callable(observe):
+        raise StateError(f"observe must be callable as observe(t, q, v, batch_slice), got {observe!r}",
+                         name="observe", value=observe)
+    nv = arm.nv
+    b_total = q_all.shape[0]
+    rows = chunk_rows(nv) if chunk_size is None else chunk_size
+    if isinstance(rows, bool) or not isinstance(rows, (int, np.integer)) or rows < 1:
+        raise StateError(f"chunk_size must be an integer >= 1, got {chunk_size!r}", name="chunk_size",
+                         value=chunk_size)
+    rows = int(min(rows, b_total))
+
+    n_samples = int(samples)
+    t = np.linspace(0.0, t_final, n_samples)
+    q_out = np.empty((n_samples, b_total, nv))
+    v_out = np.empty((n_samples, b_total, nv))
+    energy_out = [np.empty((n_samples, b_total)) for _ in range(4)]
+    dissipated = np.zeros((n_samples, b_total))
+    finite = np.ones(b_total, dtype=bool)
+
+    accel = engine.acceleration
+    if engine.has_damping:
+        d = arm.damping.copy()
+
+        def rates(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+            return accel(q, v), (v * v * d).sum(axis=1)  # row by row: independent of the chunk
+    else:
+
+        def rates(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+            return accel(q, v), None
+
+    def record(j: int, sl: slice, q: np.ndarray, v: np.ndarray, w: np.ndarray | None) -> None:
+        q_out[j, sl] = q
+        v_out[j, sl] = v
+        if w is not None:
+            dissipated[j, sl] = w
+        finite[sl] &= np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
+        with np.errstate(all="ignore"):
+            e = engine.energy(q, v)
+        for out, value in zip(energy_out, e):
+            out[j, sl] = value
+
+    step = integrator.step
+    bar = _progress(progress, b_total * steps, f"{engine.name} {method}")
+    every = max(1, steps // 200)
+    try:
+        with np.errstate(all="ignore"):  # a motion that blows up is reported in `finite`
+            for sl in chunks(b_total, rows):
+                q = np.array(q_all[sl], dtype=float, order="C")
+                v = np.array(v_all[sl], dtype=float, order="C")
+                w = np.zeros(q.shape[0]) if engine.has_damping else None
+                record(0, sl, q, v, w)
+                for k in range(1, steps + 1):
+                    q, v, w = step(rates, q, v, w, h)
+                    if observe is not None:
+                        qv, vv = q.view(), v.view()
+                        qv.flags.writeable = False
+                        vv.flags.writeable = False
+                        observe(t_final * k / steps, qv, vv, sl)
+                    if k % stride == 0:
+                        record(k // stride, sl, q, v, w)
+                    if bar is not None and k % every == 0:
+                        bar.update(every * q.shape[0])
+    finally:
+        if bar is not None:
+            bar.close()
+    return BatchTrajectory(
+        t=t, q=q_out, v=v_out, energy=Energy(*energy_out), dissipated=dissipated, finite=finite,
+        joint_names=arm.joint_names, method=method, order=integrator.order, dt=h, steps=steps,
+        backend=engine.name, threads=getattr(engine, "threads", 1), chunk_size=rows, source=arm.source,
+    )
