@@ -1,0 +1,232 @@
+"""``twolink sweep``: studies of many motions on Dask, stored in Zarr.
+
+    twolink sweep SOURCE --grid q1=-3.14:3.14:512 --grid q2=-3.14:3.14:512 \\
+        --t-final 10 --dt 0.01 --keep flip_time --store out.zarr [--scheduler tcp://HOST:PORT]
+    twolink sweep show STORE
+    twolink sweep plot STORE --out map.png [--quantity flip_time] [--x q1 --y q2]
+
+``twolink sweep SOURCE ...`` is short for ``twolink sweep run SOURCE ...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from ..errors import ParameterError
+from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
+
+SUBCOMMANDS = ("run", "show", "plot")
+
+
+def _sweep_parser_class(base: type[argparse.ArgumentParser]) -> type[argparse.ArgumentParser]:
+    class SweepParser(base):  # type: ignore[misc, valid-type]
+        """Inserts ``run`` when the first argument is not a sub-command of ``sweep``."""
+
+        def parse_known_args(self, args: Sequence[str] | None = None, namespace=None):  # noqa: ANN001, ANN201
+            items = list(sys.argv[1:] if args is None else args)
+            if items and items[0] not in SUBCOMMANDS and items[0] not in ("-h", "--help"):
+                items.insert(0, "run")
+            return super().parse_known_args(items, namespace)
+
+    return SweepParser
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "sweep",
+        help="run a study of many motions (grid, list or random samples) on Dask into Zarr",
+        description="Studies of many motions. 'twolink sweep SOURCE ...' runs one (same as 'sweep run'); "
+                    "'sweep show STORE' prints a store's study and progress; 'sweep plot STORE' draws a map.",
+    )
+    parser.__class__ = _sweep_parser_class(type(parser))
+    inner = parser.add_subparsers(dest="sweep_command", metavar="{run,show,plot}", parser_class=type(parser).__mro__[1])
+
+    run = inner.add_parser("run", help="run (or resume) a study", description=(
+        "Simulate every point of a grid / list / random samples from SOURCE (a URDF path, 'erd:NAME' or "
+        "'paper[:READING]') and store what --keep asks per motion in a Zarr store. Variables: qI, vI "
+        "(initial angle [rad] / velocity [rad/s] of joint I), kI, q0I, dI (spring stiffness [N m/rad], "
+        "rest angle [rad], damping [N m s/rad]), l1 l2 m1 m2 lc1 lc2 I1 I2 g (paper arm only)."))
+    run.add_argument("source", metavar="SOURCE")
+    add_arm_arguments(run)
+    points = run.add_mutually_exclusive_group()
+    points.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:N|NAME=A,B,..",
+                        help="a grid axis (repeatable; the grid is their product, last axis fastest)")
+    points.add_argument("--random", action="append", default=[], metavar="NAME=LOW:HIGH",
+                        help="a uniformly random variable (repeatable); with --samples-count and --seed")
+    points.add_argument("--points", metavar="FILE.csv",
+                        help="an explicit list of points: a CSV whose header names the variables")
+    run.add_argument("--samples-count", type=int, default=None, metavar="N", help="number of random points")
+    run.add_argument("--seed", type=int, default=0, help="seed of the random points (default 0)")
+    run.add_argument("--t-final", required=True, metavar="T", help="duration of each motion [s]")
+    run.add_argument("--dt", required=True, metavar="DT", help="fixed integration step [s]")
+    run.add_argument("--method", default="rk4", help="fixed-step integrator of simulate_batch (default rk4)")
+    run.add_argument("--backend", default="auto", help="simulate_batch backend: auto, closed-form or pinocchio")
+    run.add_argument("--keep", action="append", default=[], metavar="QUANTITY",
+                     help="kept per motion (repeatable or comma-separated): flip_time, final_state, "
+                          "peak_velocity, energy_drift (default flip_time)")
+    run.add_argument("--energy-samples", type=int, default=11, metavar="S",
+                     help="sample times of each motion for energy_drift (default 11)")
+    run.add_argument("--q0", metavar="A,B", help="initial angles [rad] of the joints not swept (default 0)")
+    run.add_argument("--v0", metavar="A,B", help="initial velocities [rad/s] of the joints not swept (default 0)")
+    run.add_argument("--chunk", type=int, default=4096, metavar="POINTS", help="points per task (default 4096)")
+    run.add_argument("--store", required=True, metavar="OUT.zarr", help="the Zarr store (created, or resumed)")
+    run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                     help="run on this Dask scheduler instead of a local cluster")
+    run.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: one per core)")
+    run.add_argument("--retries", type=int, default=3, help="retries of a chunk whose task raised (default 3)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(handler=_run)
+
+    show = inner.add_parser("show", help="print a store's study and progress")
+    show.add_argument("store", metavar="STORE")
+    show.add_argument("--json", action="store_true", help="print the full study description as JSON")
+    show.set_defaults(handler=_show)
+
+    plot = inner.add_parser("plot", help="draw a kept quantity over two swept variables as PNG")
+    plot.add_argument("store", metavar="STORE")
+    plot.add_argument("--out", required=True, metavar="FILE.png")
+    plot.add_argument("--quantity", default="flip_time", help="stored array (default flip_time)")
+    plot.add_argument("--x", default=None, help="variable on the horizontal axis (default: the first swept)")
+    plot.add_argument("--y", default=None, help="variable on the vertical axis (default: the second swept)")
+    plot.add_argument("--component", default=None,
+                      help="link/joint number 1..nv, or 'any' (flip_time: first flip of either link, the default)")
+    plot.add_argument("--at", action="append", default=[], metavar="NAME=VALUE",
+                      help="value of another grid axis to plot at (repeatable)")
+    plot.add_argument("--linear", action="store_true", help="linear colour scale (flip_time is log by default)")
+    plot.add_argument("--title", default=None)
+    plot.set_defaults(handler=_plot)
+    parser.set_defaults(handler=lambda args: (parser.print_help(), 2)[1])
+
+
+def _space(args: argparse.Namespace):  # noqa: ANN202
+    from ..sweep.grid import Grid, PointList, RandomSamples, parse_axis, parse_bounds
+
+    if args.grid:
+        if args.samples_count is not None:
+            raise ParameterError("--samples-count goes with --random, not --grid", name="--samples-count")
+        return Grid(tuple(parse_axis(a) for a in args.grid))
+    if args.random:
+        if args.samples_count is None:
+            raise ParameterError("--random needs --samples-count N (the number of points)", name="--samples-count")
+        return RandomSamples(tuple(parse_bounds(b) for b in args.random), args.samples_count, args.seed)
+    if args.points:
+        return _read_points(args.points)
+    raise ParameterError("give the points: --grid NAME=START:STOP:N (repeatable), --random or --points",
+                         name="--grid")
+
+
+def _read_points(path: str):  # noqa: ANN202
+    import csv
+
+    from ..sweep.grid import PointList
+
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+    except OSError as err:
+        raise ParameterError(f"--points {path}: cannot be read ({err.strerror})", name="--points", value=path) from err
+    if len(rows) < 2:
+        raise ParameterError(f"--points {path}: expected a header line of variable names and at least one point",
+                             name="--points", value=path)
+    names = [h.strip() for h in rows[0]]
+    table = [[_number(c, f"--points {path} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
+    return PointList(tuple(names), tuple(tuple(r) for r in table))
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..loading import load_arm
+    from ..sweep import Study, run_study
+
+    space = _space(args)
+    keep = [k.strip() for item in (args.keep or ["flip_time"]) for k in item.split(",") if k.strip()]
+    arm = load_arm(resolve_source(args.source), **arm_overrides(args))
+    study = Study.create(
+        arm, space, t_final=_number(args.t_final, "--t-final"), dt=_number(args.dt, "--dt"), keep=keep,
+        method=args.method, samples=args.energy_samples,
+        q0=parse_vector(args.q0, "--q0") if args.q0 else None,
+        v0=parse_vector(args.v0, "--v0") if args.v0 else None,
+        chunk_points=args.chunk, backend=args.backend,
+    )
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if args.no_progress:
+            return
+        if bar is None:  # first call: the store is open, so no bar is drawn for a refused one
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, initial=done, unit="chunk", desc="sweep", file=sys.stderr)
+        bar.n = done
+        bar.refresh()
+
+    try:
+        report = run_study(study, args.store, scheduler=args.scheduler, workers=args.workers,
+                           retries=args.retries, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if report.chunks_computed == 0:
+        print(f"{report.store}: study {study.study_id[:12]} already complete ({report.chunks_total} chunks); nothing to do")
+        return 0
+    print(f"{report.store}: {report.chunks_computed} chunks ({report.points_computed} motions x {report.steps} steps) "
+          f"in {report.seconds:.2f} s on {report.workers} workers, {report.motion_steps_per_second:.4g} motion-steps/s; "
+          f"{report.chunks_skipped} chunks were already done")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from ..sweep import SweepStore
+
+    store = SweepStore.open(args.store)
+    meta = store.metadata()
+    study = store.study
+    done, total = store.progress()
+    if args.json:
+        print(json.dumps({**meta, "chunks_done": done, "chunks_total": total}, indent=2))
+        return 0
+    arm = study.arm
+    if "parameters" in arm:
+        p = arm["parameters"]
+        arm_text = "two-link arm " + " ".join(f"{k}={v:g}" for k, v in p.items())
+    else:
+        arm_text = f"URDF {arm.get('source', '?')}"
+    print(f"store       {store.path}")
+    print(f"study       {meta['study_id'][:16]}  (created {meta.get('created', '?')}, twolink-pin {meta.get('version', '?')})")
+    print(f"arm         {arm_text}")
+    print(f"springs     " + ", ".join(f"k={k:g} N m/rad, q0={q:g} rad" for k, q in arm["springs"]))
+    print(f"damping     " + ", ".join(f"{d:g}" for d in arm["damping"]) + " N m s/rad")
+    space = study.space
+    if space.kind == "grid":
+        for axis in space.axes:  # type: ignore[attr-defined]
+            a = axis.array
+            print(f"axis        {axis.name:<4} {a.size:>6} values from {a[0]:g} to {a[-1]:g}")
+    else:
+        print(f"points      {space.size} ({space.kind}) over {', '.join(space.names)}")
+    print(f"initial     q0={list(study.q0)} rad, v0={list(study.v0)} rad/s where not swept")
+    print(f"motion      t_final={study.t_final:g} s, dt={study.dt:g} s ({study.steps} steps), method={study.method}, "
+          f"backend={study.backend}")
+    print(f"keeps       {', '.join(store.array_names())}")
+    print(f"chunks      {done}/{total} done ({100.0 * done / total:.1f} %), {study.chunk} points each")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from ..sweep import plot_map
+
+    fixed = {}
+    for item in args.at:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ParameterError(f"--at {item!r}: expected NAME=VALUE", name="--at", value=item)
+        fixed[name.strip()] = _number(value, f"--at {name}")
+    component = args.component
+    if component is not None and component != "any":
+        component = int(_number(component, "--component"))
+    path = plot_map(args.store, args.out, quantity=args.quantity, x=args.x, y=args.y, component=component,
+                    fixed=fixed, log=False if args.linear else None, title=args.title)
+    print(path)
+    return 0

@@ -1,0 +1,178 @@
+"""Running a study on ``dask.distributed``: one task per chunk, results stored as they
+arrive.
+
+By default the run starts an embedded :class:`distributed.LocalCluster` on 127.0.0.1
+(one single-threaded worker process per core) and closes it at the end; given a
+scheduler address it runs on that cluster unchanged.  Workers only compute: they get
+the study's JSON description and a chunk index and return the chunk's arrays, so they
+need no access to the store.  The client writes each chunk, then its completion record,
+as soon as it arrives; a worker lost mid-study makes the scheduler run its chunks again
+elsewhere (up to ``distributed.scheduler.allowed-failures`` times), and a task that
+raises is retried ``retries`` times.  Chunks already recorded as done are never
+submitted, so a rerun resumes an interrupted study and does nothing for a finished one.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import TwoLinkError
+from .compute import compute_chunk
+from .store import SweepStore
+from .study import Study
+
+ProgressCallback = Callable[[int, int], None]
+
+
+class ClusterError(TwoLinkError, RuntimeError):
+    """The Dask cluster cannot be reached or started, or lost a chunk for good."""
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What one run did.
+
+    Attributes:
+        store: Path of the store.
+        chunks_total: Chunks of the study.
+        chunks_skipped: Chunks already done before this run (not submitted).
+        chunks_computed: Chunks computed and written by this run.
+        points_computed: Motions simulated by this run.
+        steps: Integration steps per motion.
+        seconds: Wall time of the run's computing part [s] (cluster start excluded).
+        workers: Workers the cluster had when the run started (0 if none was needed).
+    """
+
+    store: Path
+    chunks_total: int
+    chunks_skipped: int
+    chunks_computed: int
+    points_computed: int
+    steps: int
+    seconds: float
+    workers: int
+
+    @property
+    def motion_steps_per_second(self) -> float:
+        """Motions x integration steps per wall second (0 when nothing ran)."""
+        return self.points_computed * self.steps / self.seconds if self.seconds > 0 and self.points_computed else 0.0
+
+
+_STUDIES: dict[str, Study] = {}
+
+
+def run_chunk_task(description: dict[str, Any], index: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """The task a worker runs: chunk ``index`` of the study ``description``."""
+    study = _STUDIES.get(description.get("_id", ""))
+    if study is None:
+        body = {k: v for k, v in description.items() if k != "_id"}
+        study = Study.from_description(body)
+        _STUDIES.clear()
+        _STUDIES[description.get("_id", "")] = study
+    return compute_chunk(study, index, threads=1)
+
+
+def _local_cluster(workers: int | None) -> Any:
+    from distributed import LocalCluster
+
+    n = int(workers) if workers is not None else (os.cpu_count() or 1)
+    if n < 1:
+        raise ClusterError(f"workers must be >= 1, got {workers!r}")
+    return LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=logging.ERROR,
+    )
+
+
+def run_study(
+    study: Study,
+    store: str | os.PathLike,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    retries: int = 3,
+    progress: ProgressCallback | None = None,
+) -> SweepReport:
+    """Run ``study`` into the Zarr store ``store``, skipping chunks already done.
+
+    Args:
+        study: The study.
+        store: Path of the store (``*.zarr``); created if absent, resumed if it holds the
+            same study, refused if it holds another.
+        scheduler: Address of an existing Dask scheduler (``tcp://HOST:PORT``); ``None``
+            starts a local cluster for the run.
+        workers: Workers of the local cluster (default: one per core).
+        retries: Times a chunk whose task raised is tried again.
+        progress: Called as ``progress(chunks_done, chunks_total)`` after each chunk is
+            stored (and once at the start).
+
+    Raises:
+        StoreError: the store holds another study or is not a sweep store.
+        ClusterError: the scheduler cannot be reached, or a chunk was lost for good.
+        SimulationError, ParameterError: from a chunk's simulation, as raised on the worker.
+    """
+    from distributed import Client, as_completed
+
+    sweep_store = SweepStore.create_or_open(store, study)
+    pending = sweep_store.pending()
+    total = study.n_chunks
+    skipped = total - len(pending)
+    if progress is not None:
+        progress(skipped, total)
+    if not pending:
+        return SweepReport(sweep_store.path, total, skipped, 0, 0, study.steps, 0.0, 0)
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = _local_cluster(workers)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError, ValueError) as err:
+                raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
+        try:
+            n_workers = len(client.scheduler_info().get("workers", {}))
+            description = {**study.description(), "_id": study.study_id}
+            start = time.perf_counter()
+            futures = {}
+            for index in pending:
+                key = f"twolink-sweep-{study.study_id[:16]}-{'-'.join(map(str, index))}"
+                future = client.submit(run_chunk_task, description, index, key=key, retries=retries, pure=False)
+                futures[future] = index
+            done = skipped
+            points = 0
+            try:
+                for future in as_completed(futures):
+                    index = futures[future]
+                    try:
+                        arrays = future.result()
+                    except TwoLinkError:
+                        raise
+                    except Exception as err:
+                        name = type(err).__name__
+                        raise ClusterError(f"chunk {index} failed on the cluster ({name}: {err})") from err
+                    sweep_store.write_chunk(index, arrays)
+                    points += int(np.prod([s.stop - s.start for s in study.region(index)]))
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
+            finally:
+                for future in futures:
+                    if not future.done():
+                        future.cancel()
+            seconds = time.perf_counter() - start
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+    return SweepReport(sweep_store.path, total, skipped, len(pending), points, study.steps, seconds, n_workers)
