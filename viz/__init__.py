@@ -7,11 +7,14 @@ streams a motion to a meshcat server in real time.
 
 from .errors import BrowserTimeoutError, TrajectoryMismatchError, ViewerServerError, VizError
 from .html import export_html
+from .live import LiveViewer, play
 
 __all__ = [
     "BrowserTimeoutError",
     "TrajectoryMismatchError",
     "ViewerServerError",
     "VizError",
+    "LiveViewer",
     "export_html",
+    "play",
 ]

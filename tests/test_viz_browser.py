@@ -1,0 +1,108 @@
+"""The exported page and the live stream in a real (headless) Chromium: the arm is drawn
+in its link colours, moves between two animation times, and the page fetches nothing."""
+
+from __future__ import annotations
+
+import io
+import threading
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin.simulation import simulate
+from twolink_pin.viz import LiveViewer, export_html, play
+from twolink_pin.viz.browser import Browser, find_chromium
+
+pytestmark = pytest.mark.skipif(find_chromium() is None, reason="needs Debian's chromium (CI installs it in .ci/run)")
+
+BLUE = (38, 99, 199)  # link1 of the shipped two-link URDF, (0.15, 0.39, 0.78)
+ORANGE = (230, 115, 26)  # link2, (0.90, 0.45, 0.10)
+
+
+def _pixels(png: bytes, rgb: tuple[int, int, int], tol: float = 60.0) -> np.ndarray:
+    """(row, col) of the pixels within ``tol`` of the hue-normalised colour ``rgb``.
+
+    Shading scales a surface's colour, so pixels are compared after dividing by their
+    brightness (max channel)."""
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    peak = img.max(axis=2, keepdims=True)
+    norm = 255.0 * img / np.maximum(peak, 1.0)
+    target = 255.0 * np.array(rgb) / max(rgb)
+    close = (np.linalg.norm(norm - target, axis=2) < tol) & (peak[..., 0] > 60)
+    return np.argwhere(close)
+
+
+def _centroid(points: np.ndarray) -> np.ndarray:
+    return points.mean(axis=0)
+
+
+@pytest.fixture(scope="module")
+def paper_page(tmp_path_factory):
+    arm = load_arm(TwoLinkParameters.paper())
+    run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 3.0, samples=277)
+    path = tmp_path_factory.mktemp("page") / "paper.html"
+    export_html(arm, run, path)
+    return path
+
+
+def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
+    with Browser() as browser:
+        browser.open(paper_page.as_uri() + "#t=0.5")
+        browser.wait_for("window.twolink && document.body.dataset.ready === '1'")
+        pane = browser.evaluate(
+            "(() => { const r = document.getElementById('scene-pane').getBoundingClientRect();"
+            " return {x: r.x, y: r.y, width: r.width, height: r.height}; })()")
+        shots, cursors, readouts = [], [], []
+        for t in (0.5, 2.0):
+            assert browser.evaluate(f"window.twolink.seek({t}); window.twolink.drawn()") == pytest.approx(t, abs=1e-3)
+            shots.append(browser.screenshot(clip=pane))
+            cursors.append(float(browser.evaluate("document.querySelector('.cursor').getAttribute('x1')")))
+            readouts.append(browser.evaluate("document.getElementById('time-readout').textContent"))
+        (tmp_path / "t0.5.png").write_bytes(shots[0])
+        (tmp_path / "t2.0.png").write_bytes(shots[1])
+        requests = list(browser.requests)
+        errors = [c for c in browser.console if c.startswith("exception")]
+    assert not errors, errors
+    assert readouts == ["t = 0.50 s", "t = 2.00 s"]
+    assert cursors[1] > cursors[0]  # the plot cursor follows the animation time
+    for rgb in (BLUE, ORANGE):
+        a, b = _pixels(shots[0], rgb), _pixels(shots[1], rgb)
+        assert len(a) > 300 and len(b) > 300, f"link colour {rgb} not drawn: {len(a)}, {len(b)} pixels"
+        assert np.linalg.norm(_centroid(a) - _centroid(b)) > 15, f"link colour {rgb} did not move"
+    page = paper_page.as_uri()
+    fetched = [r.url for r in requests if not r.url.startswith(page) and not r.url.startswith(("data:", "blob:"))]
+    assert fetched == []
+    assert sum(r.url.startswith(page) for r in requests) == 1  # the page itself, once
+
+
+def test_live_stream_shows_the_arm_in_a_browser():
+    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(20.0, 0.0)})
+    run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
+    outcome: dict[str, object] = {}
+    with LiveViewer() as viewer:
+        assert viewer.url.startswith("http://127.0.0.1:")
+
+        def stream() -> None:
+            try:
+                play(arm, run, viewer=viewer, timeout=60.0, log=lambda s: None)
+                outcome["ok"] = True
+            except Exception as err:  # reported below
+                outcome["error"] = err
+
+        thread = threading.Thread(target=stream)
+        thread.start()
+        with Browser() as browser:
+            browser.open(viewer.url)
+            time.sleep(1.2)  # mid-playback
+            during = browser.screenshot()
+            thread.join(timeout=60)
+            assert outcome.get("ok"), outcome
+            time.sleep(0.5)
+            after = browser.screenshot()  # the recorded animation, reset to t = 0
+    for rgb in (BLUE, ORANGE):
+        assert len(_pixels(during, rgb)) > 300, f"link colour {rgb} not drawn live"
+        assert len(_pixels(after, rgb)) > 300
+    assert np.linalg.norm(_centroid(_pixels(during, ORANGE)) - _centroid(_pixels(after, ORANGE))) > 15

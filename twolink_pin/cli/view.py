@@ -1,0 +1,75 @@
+"""``twolink view RUN``: a saved trajectory in the browser, live or as one HTML page."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from ..errors import StateError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "view",
+        help="show a saved trajectory in the browser (meshcat), live or as one offline HTML page",
+        description=(
+            "Play RUN (a trajectory saved as .npz or .csv) in a meshcat scene: an embedded server on "
+            "127.0.0.1 (its URL is printed; playback starts when a browser connects) or a running one "
+            "(--zmq-url). With --html, write one self-contained offline page instead (the 3D view with "
+            "its play/scrub controls and the angle, velocity and energy plots beside it)."
+        ),
+    )
+    parser.add_argument("run", metavar="RUN", help="saved trajectory (.npz or .csv)")
+    parser.add_argument("--source", metavar="SOURCE", default=None,
+                        help="draw this arm (URDF path, 'erd:NAME', 'paper[:READING]') instead of the one in RUN")
+    parser.add_argument("--speed", type=float, default=1.0, metavar="X", help="playback speed factor (default 1)")
+    parser.add_argument("--loop", action="store_true", help="replay forever (Ctrl-C stops)")
+    parser.add_argument("--html", metavar="OUT.html", default=None, help="write an offline HTML page and exit")
+    parser.add_argument("--fps", type=float, default=60.0, help="frame rate of the recorded animation (default 60)")
+    parser.add_argument("--zmq-url", default=None, metavar="URL", help="use a running meshcat server")
+    parser.add_argument("--port", type=int, default=None, help="web port of the embedded server (default: from 7000)")
+    parser.add_argument("--no-wait", action="store_true", help="play without waiting for a browser")
+    parser.add_argument("--timeout", type=float, default=120.0, metavar="S",
+                        help="seconds to wait for a browser (default 120)")
+    parser.add_argument("--exit", action="store_true",
+                        help="exit after playing instead of keeping the embedded server up for replay")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..loading import load_arm
+    from ..trajectory import Trajectory
+    from ._common import resolve_source
+
+    if not (args.speed > 0):
+        raise StateError(f"--speed must be > 0, got {args.speed:g}", name="--speed", value=args.speed)
+    if args.source is not None:
+        arm = load_arm(resolve_source(args.source))
+        trajectory = Trajectory.load(args.run, arm)
+    else:
+        trajectory = Trajectory.load(args.run)
+        arm = trajectory.arm()
+
+    from twolink_pin.viz import export_html, play
+
+    if args.html is not None:
+        size = export_html(arm, trajectory, args.html, fps=args.fps)
+        print(f"wrote {args.html}: {size / 1e6:.2f} MB ({size} bytes; {len(trajectory)} samples over "
+              f"{float(trajectory.t[-1] - trajectory.t[0]):g} s, animation at {args.fps:g} fps)")
+        return 0
+    viewer = play(arm, trajectory, speed=args.speed, loop=args.loop, zmq_url=args.zmq_url, port=args.port,
+                  wait=not args.no_wait, timeout=args.timeout, fps=args.fps)
+    try:
+        if viewer.embedded and not args.exit:
+            print(f"played; the recorded animation stays at {viewer.url} (Animations panel: play, pause, scrub). "
+                  "Ctrl-C stops the server.", flush=True)
+            try:
+                while True:
+                    time.sleep(3600)
+            except KeyboardInterrupt:
+                pass
+        else:
+            print("played", flush=True)
+    finally:
+        viewer.close()
+    return 0

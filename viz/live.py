@@ -1,0 +1,319 @@
+"""Streaming a recorded motion to a meshcat server in real time.
+
+:class:`LiveViewer` is a connection to a meshcat server: an embedded one it starts on
+127.0.0.1 (web and ZMQ ports; nothing listens on other interfaces), or a running one
+given its ZMQ URL.  Every request has a timeout, so a server that does not answer
+raises :class:`ViewerServerError` instead of hanging; a busy port given explicitly
+raises it too.  :func:`play` draws the arm, waits for a browser, then plays the motion
+at ``speed`` times real time (optionally looping) with the spring coils coloured by
+their torque, the tip's trail and the time, and finally leaves the recorded animation
+in the scene so that the browser's own controls replay it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import subprocess
+import sys
+import time
+import weakref
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+import umsgpack
+import zmq
+
+from twolink_pin.arm import Arm
+from twolink_pin.trajectory import Trajectory
+
+from .animation import DEFAULT_FPS, animation_command, check_trajectory, hermite, make_frames
+from .errors import BrowserTimeoutError, ViewerServerError, VizError
+from .scene import TIME_PATH, TRAIL_PATH, ArmScene, Command, coil_colour, set_object, set_property, set_transform, \
+    text_command, trail_object
+
+REQUEST_TIMEOUT = 10.0  # [s] for one request to the server
+START_TIMEOUT = 30.0  # [s] for the embedded server to come up
+TRAIL_SECONDS = 1.5  # [s] of tip path drawn behind the tip
+TEXT_PERIOD = 0.1  # [s] of wall time between updates of the time readout
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+class LiveViewer:
+    """A connection to a meshcat server (embedded or external).
+
+    Args:
+        zmq_url: ZMQ URL of a running server (e.g. ``"tcp://127.0.0.1:6000"``); ``None``
+            starts an embedded server on 127.0.0.1.
+        port: Web port of the embedded server (default: the first free one from 7000).
+            A busy port raises :class:`ViewerServerError`.
+        zmq_port: ZMQ port of the embedded server (default: first free from 6000).
+        timeout: Seconds to wait for any one answer of the server.
+
+    Attributes:
+        url: The web URL to open in a browser.
+        zmq_url: The server's ZMQ URL.
+        embedded: Whether this object started (and will stop) the server.
+    """
+
+    def __init__(self, zmq_url: str | None = None, *, port: int | None = None, zmq_port: int | None = None,
+                 timeout: float = REQUEST_TIMEOUT) -> None:
+        if not (timeout > 0):
+            raise VizError(f"timeout must be > 0 s, got {timeout!r}")
+        self.timeout = float(timeout)
+        self._proc: subprocess.Popen | None = None
+        self._context = zmq.Context.instance()
+        self._socket: zmq.Socket | None = None
+        self.embedded = zmq_url is None
+        if zmq_url is None:
+            self.zmq_url, self.url = self._start(port, zmq_port)
+            self._connect()
+        else:
+            if not isinstance(zmq_url, str) or not zmq_url.startswith(("tcp://", "ipc://")):
+                raise ViewerServerError(f"bad ZMQ URL {zmq_url!r}; expected tcp://HOST:PORT", url=str(zmq_url))
+            self.zmq_url = zmq_url
+            self._connect()
+            self.url = self.request(b"url").decode("utf-8", "replace")
+            self._connect()  # meshcat's server needs a fresh socket after "url"
+
+    # ------------------------------------------------------------------ server
+    def _start(self, port: int | None, zmq_port: int | None) -> tuple[str, str]:
+        args = [sys.executable, "-m", "twolink_pin.viz._server"]
+        if port is not None:
+            args += ["--port", str(int(port))]
+        if zmq_port is not None:
+            args += ["--zmq-port", str(int(zmq_port))]
+        try:
+            proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                                    start_new_session=True, env=dict(os.environ))
+        except OSError as err:
+            raise ViewerServerError(f"cannot start the meshcat server: {err}") from err
+        self._proc = proc
+        self._finalizer = weakref.finalize(self, _stop, proc)
+        ready, _, _ = select.select([proc.stdout], [], [], START_TIMEOUT)
+        line = proc.stdout.readline().decode("utf-8", "replace") if ready else ""
+        try:
+            info = json.loads(line)
+        except ValueError:
+            self._finalizer()
+            raise ViewerServerError(
+                f"the embedded meshcat server did not start within {START_TIMEOUT:g} s"
+                + (f" (exit status {proc.poll()})" if proc.poll() is not None else "")) from None
+        if "error" in info:
+            self._finalizer()
+            wanted = port if info.get("which") == "web" else zmq_port
+            what = "web" if info.get("which") == "web" else "ZMQ"
+            detail = f"{what} port {wanted} on 127.0.0.1 is busy" if wanted is not None else f"no free {what} port"
+            raise ViewerServerError(f"cannot start the meshcat server: {detail} ({info['error']})")
+        return info["zmq_url"], info["web_url"]
+
+    def _connect(self) -> None:
+        if self._socket is not None:
+            self._socket.close(linger=0)
+        self._socket = self._context.socket(zmq.REQ)
+        self._socket.setsockopt(zmq.LINGER, 0)
+        self._socket.connect(self.zmq_url)
+
+    def request(self, *frames: bytes, timeout: float | None = None) -> bytes:
+        """Send one multipart request and return the reply; a silent server raises
+        :class:`ViewerServerError` after ``timeout`` seconds (default: the viewer's)."""
+        if self._socket is None:
+            raise ViewerServerError("the viewer is closed", url=self.zmq_url)
+        wait_ms = int(1000 * (self.timeout if timeout is None else timeout))
+        try:
+            self._socket.send_multipart(list(frames), flags=zmq.NOBLOCK)
+        except zmq.Again:
+            self._connect()
+            raise ViewerServerError(f"the meshcat server at {self.zmq_url} does not accept requests",
+                                    url=self.zmq_url) from None
+        if not self._socket.poll(wait_ms, zmq.POLLIN):
+            self._connect()  # a REQ socket is stuck after an unanswered request
+            raise ViewerServerError(
+                f"the meshcat server at {self.zmq_url} did not answer within {wait_ms / 1000:g} s "
+                "(is it running? is that its ZMQ URL?)", url=self.zmq_url)
+        return self._socket.recv()
+
+    def send(self, command: Command) -> None:
+        """Send one lowered meshcat command."""
+        reply = self.request(command.type.encode(), command.path.encode(), umsgpack.packb(command.data))
+        if reply != b"ok":
+            raise ViewerServerError(f"the meshcat server refused {command.type} {command.path}: {reply[:200]!r}",
+                                    url=self.zmq_url)
+
+    def browsers(self) -> int | None:
+        """Number of connected browsers (embedded server only; ``None`` if unknown)."""
+        if not self.embedded:
+            return None
+        return int(self.request(b"browsers"))
+
+    def wait_for_browser(self, timeout: float | None = 60.0) -> None:
+        """Block until a browser shows the scene; ``timeout`` [s] (``None``: forever)
+        then raises :class:`BrowserTimeoutError`."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        if self.embedded:
+            while self.browsers() == 0:
+                if deadline is not None and time.monotonic() > deadline:
+                    raise BrowserTimeoutError(f"no browser opened {self.url} within {timeout:g} s", url=self.url)
+                time.sleep(0.1)
+        else:
+            try:
+                reply = self.request(b"wait", timeout=1e6 if timeout is None else timeout)
+            except ViewerServerError as err:
+                raise BrowserTimeoutError(f"no browser opened {self.url} within {timeout:g} s "
+                                          "(the server stays busy until one does)", url=self.url) from err
+            if reply != b"ok":
+                raise ViewerServerError(f"unexpected answer to wait: {reply[:200]!r}", url=self.zmq_url)
+
+    def static_html(self) -> str:
+        """meshcat's own static page of the current scene (from the server)."""
+        return self.request(b"get_scene").decode("utf-8")
+
+    def close(self) -> None:
+        """Close the connection; stop the embedded server if this object started it."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+        if self._proc is not None:
+            self._finalizer()
+            self._proc = None
+
+    def __enter__(self) -> LiveViewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"LiveViewer(url={self.url!r}, zmq_url={self.zmq_url!r}, embedded={self.embedded})"
+
+
+def show_scene(viewer: LiveViewer, scene: ArmScene) -> None:
+    """Replace whatever the server shows by the arm at rest (q = 0 of its joints)."""
+    viewer.send(Command("delete", "/meshcat/arm", {"type": "delete", "path": "/meshcat/arm"}))
+    viewer.send(Command("delete", "/meshcat/overlay", {"type": "delete", "path": "/meshcat/overlay"}))
+    for command in (*scene.commands, *scene.view_commands()):
+        viewer.send(command)
+
+
+def play(
+    arm: Arm,
+    trajectory: Trajectory,
+    *,
+    speed: float = 1.0,
+    loop: bool = False,
+    zmq_url: str | None = None,
+    viewer: LiveViewer | None = None,
+    wait: bool = True,
+    timeout: float | None = 60.0,
+    port: int | None = None,
+    record: bool = True,
+    fps: float = DEFAULT_FPS,
+    log: Callable[[str], None] | None = None,
+) -> LiveViewer:
+    """Play ``trajectory`` on ``arm`` in a meshcat scene, in real time.
+
+    The playback clock runs ``speed`` times faster than the wall clock; the pose at
+    each displayed instant is the cubic Hermite interpolant of the samples (q, v).
+
+    Args:
+        arm: The arm (its joints must be the trajectory's).
+        trajectory: The motion.
+        speed: Playback speed factor (> 0; 0.5 is slow motion).
+        loop: Replay from the start forever (until KeyboardInterrupt).
+        zmq_url: ZMQ URL of a running meshcat server; ``None`` starts an embedded one.
+        viewer: An open :class:`LiveViewer` to reuse (then ``zmq_url``/``port`` are ignored).
+        wait: Wait for a browser to connect before playing.
+        timeout: Seconds to wait for the browser (``None``: forever).
+        port: Web port of the embedded server.
+        record: After playing, leave the recorded animation (at ``fps``) in the scene
+            for the browser's own play/pause/scrub controls.
+        fps: Frame rate of that recorded animation [frames/s].
+        log: Where to say the URL and progress (default: print to stdout).
+
+    Returns:
+        The :class:`LiveViewer` (the embedded server keeps running until it is closed or
+        the interpreter exits).
+
+    Raises:
+        TrajectoryMismatchError: the joints do not match.
+        ViewerServerError: the server cannot start (busy port) or does not answer.
+        BrowserTimeoutError: ``wait`` and no browser connected within ``timeout``.
+    """
+    if not (isinstance(speed, (int, float)) and np.isfinite(speed) and speed > 0):
+        raise VizError(f"speed must be a positive number, got {speed!r}")
+    say = log or (lambda text: print(text, flush=True))
+    scene = ArmScene(arm)
+    check_trajectory(scene, trajectory)
+    owned = viewer is None
+    viewer = viewer or LiveViewer(zmq_url, port=port)
+    try:
+        show_scene(viewer, scene)
+        say(f"meshcat: open {viewer.url}")
+        if wait:
+            say("waiting for a browser" + ("" if timeout is None else f" (up to {timeout:g} s)") + " ...")
+            viewer.wait_for_browser(timeout)
+            time.sleep(0.5)  # let the page build the scene it has just been sent
+        _stream(viewer, scene, trajectory, speed=speed, loop=loop)
+        if record:
+            viewer.send(Command("delete", TIME_PATH, {"type": "delete", "path": TIME_PATH}))
+            frames = make_frames(scene, trajectory, fps)
+            viewer.send(set_object(TRAIL_PATH, trail_object(frames.tip)))
+            viewer.send(animation_command(scene, frames, play=False))
+    except BaseException:
+        if owned:
+            viewer.close()
+        raise
+    return viewer
+
+
+def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, speed: float, loop: bool) -> None:
+    t, q, v = trajectory.t, trajectory.q, trajectory.v
+    t_start, t_end = float(t[0]), float(t[-1])
+    scale = scene.torque_scale(q)
+    text_width = 0.5 * scene.reach
+    viewer.send(set_transform(TIME_PATH, _translation(-1.1 * scene.reach, -0.1, 0.95 * scene.reach)))
+    period = 1.0 / 60.0  # [s] of wall time between frames at most
+    while True:
+        trail: deque[tuple[float, np.ndarray]] = deque()
+        wall0 = time.monotonic()
+        last_text = -np.inf
+        while True:
+            now = time.monotonic()
+            sim_t = min(t_start + (now - wall0) * speed, t_end)
+            qt = hermite(t, q, v, np.array([sim_t]))
+            for path, local in zip(scene.joint_paths, scene.local_transforms(qt)[0]):
+                viewer.send(set_transform(path, local))
+            torque = scene.spring_torques(qt)[0]
+            for i, path in scene.coil_paths.items():
+                node = path.rsplit("/", 1)[0]
+                viewer.send(set_property(node, "color", [*map(float, coil_colour(torque[i], scale)), 1.0]))
+            trail.append((sim_t, scene.tip_positions(qt)[0]))
+            while trail and trail[0][0] < sim_t - TRAIL_SECONDS:
+                trail.popleft()
+            if len(trail) >= 2:
+                viewer.send(set_object(TRAIL_PATH, trail_object(np.array([p for _, p in trail]))))
+            if now - last_text >= TEXT_PERIOD or sim_t >= t_end:
+                viewer.send(text_command(TIME_PATH, f"t = {sim_t:.2f} s", text_width))
+                last_text = now
+            if sim_t >= t_end:
+                break
+            time.sleep(max(0.0, period - (time.monotonic() - now)))
+        if not loop:
+            return
+
+
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = (x, y, z)
+    return out
