@@ -25,8 +25,8 @@ ANY_LINK = "any"
 
 def _component(store: SweepStore, name: str, component: int | str | None) -> tuple[np.ndarray, str]:
     """The stored array reduced to one value per point, and a label for it."""
+    data = store.read(name)  # refuses a name the store does not have
     spec = next(a for a in stored_arrays(store.study.keep) if a.name == name)
-    data = store.read(name)
     if spec.trailing is None:
         if component not in (None, ANY_LINK):
             raise ParameterError(f"{name} has one value per motion; give no component", name="component", value=component)

@@ -88,7 +88,7 @@ def _local_cluster(workers: int | None) -> Any:
         raise ClusterError(f"workers must be >= 1, got {workers!r}")
     return LocalCluster(
         n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None, silence_logs=logging.ERROR,
+        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,  # status page on a free local port
     )
 
 
@@ -100,6 +100,7 @@ def run_study(
     workers: int | None = None,
     retries: int = 3,
     progress: ProgressCallback | None = None,
+    connect_timeout: float = 10.0,
 ) -> SweepReport:
     """Run ``study`` into the Zarr store ``store``, skipping chunks already done.
 
@@ -113,6 +114,7 @@ def run_study(
         retries: Times a chunk whose task raised is tried again.
         progress: Called as ``progress(chunks_done, chunks_total)`` after each chunk is
             stored (and once at the start).
+        connect_timeout: Seconds to wait for ``scheduler`` to answer.
 
     Raises:
         StoreError: the store holds another study or is not a sweep store.
@@ -136,7 +138,7 @@ def run_study(
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout="10s")
+                client = Client(scheduler, timeout=f"{float(connect_timeout)}s")
             except (OSError, TimeoutError, ValueError) as err:
                 raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
         try:
