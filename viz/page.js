@@ -49,7 +49,7 @@
     if (!(hi > lo)) { lo -= 1; hi += 1; }
     var pad = 0.05 * (hi - lo); lo -= pad; hi += pad;
     var ty = function (v) { return T + (H - T - B) * (hi - v) / (hi - lo); };
-    niceTicks(lo, hi, 4).forEach(function (v) {
+    niceTicks(lo, hi, 5).forEach(function (v) {
       el("line", {x1: L, x2: W - R, y1: ty(v), y2: ty(v), "class": "grid"}, svg);
       el("text", {x: L - 4, y: ty(v) + 4, "class": "tick", "text-anchor": "end"}, svg).textContent = +v.toPrecision(3);
     });
@@ -57,14 +57,16 @@
       el("text", {x: tx(t), y: H - 8, "class": "tick", "text-anchor": "middle"}, svg).textContent = +t.toPrecision(3);
     });
     el("text", {x: L, y: 14, "class": "title"}, svg).textContent = plot.title + " [" + plot.unit + "]";
-    var legendX = W - R;
-    plot.series.slice().reverse().forEach(function (s) {
-      var label = el("text", {x: legendX, y: 14, "class": "legend", "text-anchor": "end", fill: s.colour}, svg);
+    var caption = document.createElement("figcaption");
+    plot.series.forEach(function (s) {
+      var label = document.createElement("span");
+      label.style.color = s.colour;
       label.textContent = s.label;
-      legendX -= 8 + 6.2 * s.label.length;
+      caption.appendChild(label);
       var pts = s.values.map(function (v, i) { return tx(data.plot_t[i]).toFixed(1) + "," + ty(v).toFixed(1); });
       el("polyline", {points: pts.join(" "), fill: "none", stroke: s.colour, "stroke-width": 1.3}, svg);
     });
+    box.appendChild(caption);
     el("rect", {x: L, y: T, width: W - L - R, height: H - T - B, "class": "frame"}, svg);
     cursors.push(el("line", {x1: L, x2: L, y1: T, y2: H - B, "class": "cursor"}, svg));
     svg.addEventListener("click", function (evt) {

@@ -171,8 +171,9 @@ class ArmScene:
         arm: The arm.
         joint_paths: Scene path of each Pinocchio joint ``1 .. njoints-1`` (its node).
         coil_paths: ``{joint index (0-based, as in q): path of the coil's mesh}``, one per spring.
-        reach: A length scale of the arm [m]: the largest distance of a joint or the tip
-            from the first joint at q = 0 (at least 0.1).
+        reach: A length scale of the arm [m]: the largest distance from the first joint of
+            a joint, the tip, or (from the world origin) a visual's bounding sphere, at
+            q = 0 (at least 0.1).  It sizes the coils and places the camera.
     """
 
     def __init__(self, arm: Arm) -> None:
@@ -190,7 +191,7 @@ class ArmScene:
         self.reach = max(0.1, float(np.max(np.linalg.norm(points - points[0], axis=1))))
         self._data = model.createData()
         self.commands: list[Command] = []
-        self._build_visuals()
+        self._build_visuals()  # may enlarge reach to the visuals' extent
         self.coil_paths = self._build_coils()
         self.tip_frame = arm.tip_frame
 
@@ -203,8 +204,16 @@ class ArmScene:
             )
         except (RuntimeError, ValueError) as err:
             raise VizError(f"arm {arm.source}: Pinocchio could not build its visuals: {err}") from err
+        geom_data = geom_model.createData()
+        pin.forwardKinematics(arm.model, self._data, np.zeros(arm.model.nq))
+        pin.updateGeometryPlacements(arm.model, self._data, geom_model, geom_data)
         seen: set[str] = set()
-        for obj in geom_model.geometryObjects:
+        for k, obj in enumerate(geom_model.geometryObjects):
+            obj.geometry.computeLocalAABB()
+            scale = float(np.max(np.abs(obj.meshScale))) if obj.meshPath else 1.0
+            extent = float(np.linalg.norm(geom_data.oMg[k].translation)) + scale * float(obj.geometry.aabb_radius)
+            if np.isfinite(extent):
+                self.reach = max(self.reach, extent)
             geometry, extra = _geometry(obj)
             name = _safe(obj.name)
             while name in seen:
@@ -236,12 +245,39 @@ class ArmScene:
             out[i] = mesh_path
         return out
 
+    def view_direction(self) -> FloatArray:
+        """Unit vector from the origin to the camera (world frame).
+
+        A planar arm (all joint axes parallel at q = 0) is seen along its axis, from the
+        side of world -y (of +x for an axis along x); any other
+        arm from a three-quarter view."""
+        model, data = self.arm.model, self._data
+        pin.forwardKinematics(model, data, np.zeros(model.nq))
+        axes = []
+        for i, name in enumerate(self.arm.joint_names):
+            j = model.getJointId(name)
+            axes.append(data.oMi[j].rotation @ np.asarray(self.arm.joint_axes[i], dtype=float))
+        axes = [a / np.linalg.norm(a) for a in axes if np.linalg.norm(a) > 0]
+        if axes and all(abs(float(np.dot(a, axes[0]))) > 1 - 1e-9 for a in axes):
+            n = axes[0]
+            if abs(n[1]) > 1e-9:
+                n = n if n[1] < 0 else -n
+            elif abs(n[0]) > 1e-9:
+                n = n if n[0] > 0 else -n
+            else:  # a horizontal arm turning about z: look down on it
+                n = np.array([0.0, -0.3, 1.0])
+            n = n + np.array([0.0, 0.0, 0.1])
+        else:
+            n = np.array([1.0, -1.2, 0.6])
+        return n / np.linalg.norm(n)
+
     def view_commands(self) -> list[Command]:
-        """Camera looking at the arm's plane from world -y, a light background, the grid
-        hidden (the arm swings below z = 0)."""
-        d = 1.6 * self.reach
+        """Camera on :meth:`view_direction` at 1.6 reach, a light background, the grid
+        hidden (arms swing below z = 0)."""
+        p = 1.6 * self.reach * self.view_direction()
         return [
-            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.1 * d, d]),
+            # meshcat's camera lives in a y-up frame: (x, y, z)_three = (x, z, -y)_world
+            set_property("/Cameras/default/rotated/<object>", "position", [float(p[0]), float(p[2]), float(-p[1])]),
             set_property("/Background", "top_color", [1.0, 1.0, 1.0]),
             set_property("/Background", "bottom_color", [0.82, 0.84, 0.88]),
             set_property("/Grid", "visible", False),
