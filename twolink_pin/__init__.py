@@ -20,6 +20,8 @@ from .errors import (
 )
 from .loading import load_arm
 from .parameters import INERTIA_READINGS, Spring, TwoLinkParameters
+from .simulation import simulate
+from .trajectory import Trajectory, TrajectoryMetadata
 
 __version__ = "0.1.0"
 
@@ -33,7 +35,9 @@ __all__ = [
     "SimulationError",
     "Spring",
     "StateError",
+    "Trajectory",
     "TrajectoryFileError",
+    "TrajectoryMetadata",
     "TwoLinkError",
     "TwoLinkParameters",
     "TwoLinkWarning",

@@ -114,7 +114,7 @@ def simulate(
     if not np.isfinite(t_final) or t_final <= 0.0:
         raise StateError(f"t_final must be finite and > 0 s, got {t_final!r}", name="t_final", value=t_final)
     for name, tol in (("rtol", rtol), ("atol", atol)):
-        if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
             raise StateError(f"{name} must be a positive number, got {tol!r}", name=name, value=tol)
     if isinstance(method, str):
         if method not in METHODS:
@@ -210,7 +210,7 @@ def simulate(
             if solver.status == "failed":
                 message = str(step_message)
                 break
-            t_old, t_new = solver.t_old, solver.t
+            t_new = solver.t
             end = next_index
             while end < len(times) and times[end] <= t_new:
                 end += 1
@@ -220,7 +220,6 @@ def simulate(
                     sampled.append(dense(ti) if ti != t_new else solver.y.copy())
                     sample_times.append(float(ti))
                 next_index = end
-            del t_old
         nfev = solver.nfev
     except _NonFinite as bad:
         nfev = 0 if solver is None else solver.nfev
@@ -231,6 +230,17 @@ def simulate(
             time=bad.time, quantity=bad.quantity, partial=partial,
         ) from None
     success = solver.status == "finished"
+    states = np.array(sampled).reshape(-1, 2 * nv + 2)
+    bad_rows = np.flatnonzero(~np.all(np.isfinite(states), axis=1))
+    if bad_rows.size:  # dense output can overflow even when every step was finite
+        first = int(bad_rows[0])
+        quantity = "q" if not np.all(np.isfinite(states[first, :nv])) else "v"
+        sampled, sample_times = sampled[:first], sample_times[:first]
+        raise SimulationError(
+            f"the simulation stopped at t = {times[first]:.9g} s: the interpolated {quantity} became non-finite",
+            time=float(times[first]), quantity=quantity,
+            partial=build(False, f"non-finite {quantity} at t = {times[first]:.9g} s") if sampled else None,
+        )
     return build(success, message)
 
 
@@ -252,6 +262,11 @@ def _assemble(
     for i in range(len(t)):
         if torque is not None:
             tau[i] = np.asarray(torque(float(t[i]), q[i].copy(), v[i].copy()), dtype=float)
+            if not np.all(np.isfinite(tau[i])):
+                raise SimulationError(
+                    f"torque(t, q, v) returned a non-finite tau at the sample t = {t[i]:.9g} s: {tau[i].tolist()}",
+                    time=float(t[i]), quantity="tau",
+                )
         a[i] = arm.forward_dynamics(q[i], v[i], tau[i])
         e = arm.energy(q[i], v[i])
         kinetic[i], gravity[i], spring[i] = e.kinetic, e.gravity, e.spring

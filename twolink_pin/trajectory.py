@@ -3,13 +3,17 @@ metadata that lets it be replayed and re-simulated without the original files.""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .energy import Energy
+
+if TYPE_CHECKING:
+    from .arm import Arm
 
 FloatArray = NDArray[np.float64]
 
@@ -133,3 +137,59 @@ class Trajectory:
         balance = self.energy_balance()
         scale = max(abs(float(self.energy.total[0])), float(np.max(np.abs(self.energy.kinetic))), 1e-300)
         return float(np.max(np.abs(balance)) / scale)
+
+    # ------------------------------------------------------------------ report
+    def summary(self) -> str:
+        """A text table: minimum, maximum, initial and final value of every quantity.
+
+        One row per joint quantity (``q[joint1] [rad]``, ...) and per energy term, then a
+        line with the solver, its outcome and the energy drift.
+        """
+        rows: list[tuple[str, np.ndarray]] = []
+        for name, unit in (("q", "rad"), ("v", "rad/s"), ("a", "rad/s^2"), ("tau", "N m")):
+            values = getattr(self, name)
+            rows += [(f"{name}[{j}] [{unit}]", values[:, i]) for i, j in enumerate(self.joint_names)]
+        rows += [(f"{name} [J]", np.asarray(getattr(self.energy, name))) for name in self.energy._fields]
+        rows += [("dissipated [J]", self.dissipated), ("input_work [J]", self.input_work)]
+        width = max(len(label) for label, _ in rows)
+        head = f"{'quantity':<{width}}  {'min':>14} {'max':>14} {'initial':>14} {'final':>14}"
+        lines = [head, "-" * len(head)]
+        for label, x in rows:
+            lines.append(f"{label:<{width}}  {x.min():>14.6g} {x.max():>14.6g} {x[0]:>14.6g} {x[-1]:>14.6g}")
+        m = self.metadata
+        lines.append(
+            f"{len(self)} samples over [{self.t[0]:g}, {self.t[-1]:g}] s; {m.method} rtol={m.rtol:g} "
+            f"atol={m.atol:g}; nfev={self.nfev}; success={self.success}; energy drift={self.energy_drift():.3e}"
+        )
+        if not self.success:
+            lines.append(f"solver: {self.message}")
+        return "\n".join(lines)
+
+    # ------------------------------------------------------------------ files and replay
+    def save(self, path: str | os.PathLike) -> None:
+        """Write to ``path`` (``.npz`` or ``.csv``, by suffix), atomically.
+
+        See :mod:`twolink_pin.trajectory_io` for the formats.
+        """
+        from .trajectory_io import save_trajectory
+
+        save_trajectory(self, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, arm: Arm | None = None) -> Trajectory:
+        """Read a ``.npz`` or ``.csv`` trajectory file.
+
+        When ``arm`` is given, the file must have been recorded on the same joints.
+
+        Raises:
+            TrajectoryFileError: missing, corrupt or pickled file, or another arm's.
+        """
+        from .trajectory_io import load_trajectory
+
+        return load_trajectory(path, arm)
+
+    def arm(self) -> Arm:
+        """The arm this motion was recorded on, rebuilt from the metadata alone."""
+        from .trajectory_io import arm_from_metadata
+
+        return arm_from_metadata(self.metadata)
