@@ -27,7 +27,8 @@ def compute_points(study: Study, values: dict[str, np.ndarray], n: int, *, threa
     samples = study.samples if "energy_drift" in study.keep else 2
     for arm, rows in study.arm_groups(values, n):
         q0, v0 = q0_all[rows], v0_all[rows]
-        observer = StepObserver(q0, v0, flips="flip_time" in study.keep) if need_observer else None
+        observer = (StepObserver(q0, v0, flips="flip_time" in study.keep, peaks="peak_velocity" in study.keep)
+                    if need_observer else None)
         traj = simulate_batch(
             arm, q0, v0, study.t_final, dt=study.dt, method=study.method, samples=samples,
             threads=threads, backend=study.backend, observe=observer, progress=False,

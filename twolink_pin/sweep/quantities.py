@@ -103,43 +103,55 @@ class StepObserver:
         q0: Initial angles ``(B, nv)`` [rad] of the whole batch.
         v0: Initial velocities ``(B, nv)`` [rad/s].
         flips: Whether to detect flips (the arm must be a planar chain).
+        peaks: Whether to track the peak velocities.
 
     After the run, :attr:`flip_time` ``(B, nv)`` [s] holds NaN where a link never
     flipped, and :attr:`peak_velocity` ``(B, nv)`` [rad/s] the max of ``|v|`` over
     the initial state and every step.
     """
 
-    def __init__(self, q0: np.ndarray, v0: np.ndarray, *, flips: bool = True) -> None:
+    def __init__(self, q0: np.ndarray, v0: np.ndarray, *, flips: bool = True, peaks: bool = True) -> None:
         q0 = np.asarray(q0, dtype=float)
         v0 = np.asarray(v0, dtype=float)
         self._flips = flips
+        self._peaks = peaks
         self._prev_t = np.zeros(q0.shape[0])
         self._prev_theta = absolute_angles(q0)
+        self._prev_level = _level(self._prev_theta)
         self.flip_time = np.full(q0.shape, np.nan)
         self.peak_velocity = np.abs(v0)
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, rows: slice) -> None:
         """Record one step: the state at time ``t`` [s] of batch rows ``rows``."""
-        self.peak_velocity[rows] = np.maximum(self.peak_velocity[rows], np.abs(v))
+        if self._peaks:
+            self.peak_velocity[rows] = np.maximum(self.peak_velocity[rows], np.abs(v))
         if not self._flips:
             return
         theta = absolute_angles(q)
-        prev = self._prev_theta[rows]
-        prev_t = self._prev_t[rows]
-        n_prev = np.floor((prev - UP) / TWO_PI)
-        n_now = np.floor((theta - UP) / TWO_PI)
-        crossed = (n_now != n_prev) & np.isnan(self.flip_time[rows])
+        level = _level(theta)
+        crossed = level != self._prev_level[rows]
         if crossed.any():
+            crossed &= np.isnan(self.flip_time[rows])
+            prev = self._prev_theta[rows]
+            prev_t = self._prev_t[rows]
             # the first level crossed: the one above prev going up, at or below it going down
-            level = UP + TWO_PI * np.where(theta > prev, n_prev + 1.0, n_prev)
+            n_prev = self._prev_level[rows]
+            top = UP + TWO_PI * np.where(theta > prev, n_prev + 1.0, n_prev)
             with np.errstate(divide="ignore", invalid="ignore"):  # rows that did not cross
-                fraction = (level - prev) / (theta - prev)
+                fraction = (top - prev) / (theta - prev)
             times = prev_t[:, None] + fraction * (t - prev_t)[:, None]
             block = self.flip_time[rows]
             block[crossed] = times[crossed]
             self.flip_time[rows] = block
+        self._prev_level[rows] = level
         self._prev_theta[rows] = theta
         self._prev_t[rows] = t
+
+
+def _level(theta: np.ndarray) -> np.ndarray:
+    """``floor((theta - pi/2) / (2 pi))``: which turn a link is in; it changes exactly
+    when the link passes straight up."""
+    return np.floor((theta - UP) / TWO_PI)
 
 
 def energy_drift(energies: np.ndarray) -> np.ndarray:

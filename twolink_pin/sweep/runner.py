@@ -14,6 +14,7 @@ submitted, so a rerun resumes an interrupted study and does nothing for a finish
 
 from __future__ import annotations
 
+import importlib
 import logging
 import os
 import time
@@ -144,6 +145,8 @@ def run_study(
         try:
             n_workers = len(client.scheduler_info().get("workers", {}))
             description = {**study.description(), "_id": study.study_id}
+            # import the library on every worker now: part of starting, not of computing
+            client.run(importlib.import_module, "twolink_pin.sweep.compute")
             start = time.perf_counter()
             futures = {}
             for index in pending:

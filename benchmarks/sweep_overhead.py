@@ -1,0 +1,134 @@
+"""Cost of running a study through Dask and Zarr, against simulate_batch run directly.
+
+Measures, for the flip-time map of the paper's arm over (q1, q2):
+
+* ``direct``: :func:`twolink_pin.simulate_batch` on every point of the grid in one call,
+  one thread, with the same step observer the study uses (flip times) -- the baseline;
+* ``sweep_1``: :func:`twolink_pin.sweep.run_study` on a local cluster of one worker
+  (the same single core), into a fresh Zarr store;
+* ``sweep_2``: the same on two workers.
+
+and reports motion-steps per second for each, the overhead ratio of Dask + storage
+(``direct rate / sweep_1 rate - 1``, counted both on the compute part and end to end
+with the cluster's start and stop), and the 1 -> 2 worker speed-up.  The two-worker
+store is drawn as a PNG map.  Timings are wall-clock; on a shared machine they are
+noisy, so the script says what the load was.
+
+Run from the repository root::
+
+    python benchmarks/sweep_overhead.py --n 512 --png docs/flip_map_paper.png
+    python benchmarks/sweep_overhead.py --n 64 --t-final 2        # a quick look
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin.batch import simulate_batch
+from twolink_pin.sweep import StepObserver, SweepStore, grid_study, plot_map, run_study
+
+# The classic map's angles are measured from hanging straight down; here q1 is from the
+# horizontal, so hanging is q1 = -pi/2 and the map is centred there.
+Q1_RANGE = (-1.5 * np.pi, 0.5 * np.pi)
+Q2_RANGE = (-np.pi, np.pi)
+
+
+def _load() -> float:
+    return os.getloadavg()[0]
+
+
+def measure(n: int, t_final: float, dt: float, inertia: str, chunk: int, springs: tuple[float, float] | None,
+            workers: tuple[int, ...], png: Path | None, keep_store: Path | None) -> dict:
+    params = TwoLinkParameters.paper(inertia)  # type: ignore[arg-type]
+    arm = load_arm(params, springs=None if springs is None else [Spring(springs[0]), Spring(springs[1])])
+    axes = [f"q1={Q1_RANGE[0]!r}:{Q1_RANGE[1]!r}:{n}", f"q2={Q2_RANGE[0]!r}:{Q2_RANGE[1]!r}:{n}"]
+    study = grid_study(arm, axes, t_final=t_final, dt=dt, keep=["flip_time"], chunk_points=chunk)
+    motion_steps = study.space.size * study.steps
+    out: dict = {
+        "grid": [n, n], "t_final_s": t_final, "dt_s": dt, "steps": study.steps, "inertia": inertia,
+        "springs_N_m_per_rad": springs, "chunk_points": int(np.prod(study.chunk)), "chunks": study.n_chunks,
+        "motion_steps": motion_steps, "cpu_count": os.cpu_count(), "load_before": _load(),
+    }
+
+    values = study.space.values(tuple(slice(0, m) for m in study.shape))
+    q0, v0 = study.initial_states(values, study.space.size)
+    observer = StepObserver(q0, v0, peaks=False)
+    start = time.perf_counter()
+    simulate_batch(arm, q0, v0, t_final, dt=dt, threads=1, observe=observer, progress=False)
+    direct = time.perf_counter() - start
+    out["direct"] = {"seconds": direct, "motion_steps_per_s": motion_steps / direct}
+
+    folder = Path(tempfile.mkdtemp(prefix="sweep-bench-"))
+    try:
+        for w in workers:
+            path = folder / f"w{w}.zarr"
+            start = time.perf_counter()
+            report = run_study(study, path, workers=w)
+            wall = time.perf_counter() - start
+            stored = SweepStore.open(path).read("flip_time").reshape(-1, 2)
+            same = bool(np.array_equal(stored, observer.flip_time, equal_nan=True))
+            out[f"sweep_{w}"] = {
+                "seconds_compute": report.seconds, "seconds_end_to_end": wall,
+                "motion_steps_per_s": report.motion_steps_per_second, "workers": report.workers,
+                "equal_to_direct": same,
+            }
+        if 1 in workers:
+            s1 = out["sweep_1"]
+            out["overhead_compute"] = direct and s1["seconds_compute"] / direct - 1.0
+            out["overhead_end_to_end"] = s1["seconds_end_to_end"] / direct - 1.0
+        if 1 in workers and 2 in workers:
+            out["speedup_1_to_2_workers"] = out["sweep_1"]["seconds_compute"] / out["sweep_2"]["seconds_compute"]
+            out["speedup_1_to_2_workers_end_to_end"] = (out["sweep_1"]["seconds_end_to_end"]
+                                                        / out["sweep_2"]["seconds_end_to_end"])
+        last = folder / f"w{workers[-1]}.zarr"
+        if png is not None:
+            title = (f"first flip of either link, paper arm (I = {inertia}), "
+                     f"{'springs k = %g, %g N m/rad, ' % springs if springs else ''}{t_final:g} s, dt = {dt:g} s, "
+                     f"{n} x {n}")
+            plot_map(last, png, x="q1", y="q2", title=title)
+            out["png"] = str(png)
+        if keep_store is not None:
+            if keep_store.exists():
+                shutil.rmtree(keep_store)
+            shutil.move(str(last), keep_store)
+            out["store"] = str(keep_store)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    out["load_after"] = _load()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--n", type=int, default=512, help="grid points per axis (default 512)")
+    parser.add_argument("--t-final", type=float, default=10.0, help="[s] (default 10)")
+    parser.add_argument("--dt", type=float, default=0.01, help="[s] (default 0.01, rk4)")
+    parser.add_argument("--inertia", default="printed", help="reading of the paper's inertia (default printed)")
+    parser.add_argument("--chunk", type=int, default=4096, help="points per task (default 4096)")
+    parser.add_argument("--springs", type=float, nargs=2, default=None, metavar=("K1", "K2"),
+                        help="spring stiffness on both joints [N m/rad], rest angle 0")
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to time (default 1 2)")
+    parser.add_argument("--png", type=Path, default=None, help="write the map of the last run here")
+    parser.add_argument("--store", type=Path, default=None, help="keep the last run's store here")
+    parser.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON here")
+    args = parser.parse_args(argv)
+    result = measure(args.n, args.t_final, args.dt, args.inertia, args.chunk,
+                     tuple(args.springs) if args.springs else None, tuple(args.workers), args.png, args.store)
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.json is not None:
+        args.json.write_text(text + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
