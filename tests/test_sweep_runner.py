@@ -164,3 +164,38 @@ def test_cli_bad_grid_range_is_one_line_on_stderr(tmp_path, capsys):
     assert code == 1
     assert err == "twolink sweep: error: --grid 'q1=3:-3:10': expected START < STOP, got 3.0 >= -3.0\n"
     assert not (tmp_path / "x.zarr").exists()
+
+
+def test_random_samples_are_stored_per_point_and_match_simulate_batch(cluster, tmp_path):
+    from twolink_pin.sweep import RandomSamples, Study
+
+    space = RandomSamples((("q1", -3.0, 3.0), ("v2", -2.0, 2.0)), 37, seed=3)
+    study = Study.create(ARM, space, t_final=1.0, dt=0.01, keep=KEEP, chunk_points=10, q0=[0.0, 0.5])
+    run_study(study, tmp_path / "r.zarr", scheduler=cluster.scheduler_address)
+    store = SweepStore.open(tmp_path / "r.zarr")
+    table = space.table()
+    np.testing.assert_array_equal(store.variable("q1"), table[:, 0])
+    q0 = np.stack([table[:, 0], np.full(37, 0.5)], axis=1)
+    v0 = np.stack([np.zeros(37), table[:, 1]], axis=1)
+    reference = _reference(ARM, q0, v0, 1.0, 0.01)
+    for name, expected in reference.items():
+        np.testing.assert_array_equal(store.read(name), expected, err_msg=name)
+    from twolink_pin.sweep import plot_map
+
+    assert plot_map(store, tmp_path / "r.png", quantity="peak_velocity", x="q1", y="v2", component=2).exists()
+
+
+def test_cli_reads_a_point_list_from_csv(tmp_path):
+    import argparse
+
+    from twolink_pin import ParameterError
+    from twolink_pin.cli.sweep import _space
+
+    (tmp_path / "p.csv").write_text("q1,k2\n0.5,10\n-1,0\n")
+    space = _space(argparse.Namespace(grid=[], random=[], points=str(tmp_path / "p.csv"), samples_count=None, seed=0))
+    assert space.names == ("q1", "k2") and space.table == ((0.5, 10.0), (-1.0, 0.0))
+    (tmp_path / "bad.csv").write_text("q1,k2\n0.5,x\n")
+    with pytest.raises(ParameterError, match=r"bad.csv line 2: 'x' is not a number"):
+        _space(argparse.Namespace(grid=[], random=[], points=str(tmp_path / "bad.csv"), samples_count=None, seed=0))
+    with pytest.raises(ParameterError, match=r"--random needs --samples-count N"):
+        _space(argparse.Namespace(grid=[], random=["q1=0:1"], points=None, samples_count=None, seed=0))
