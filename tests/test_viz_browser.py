@@ -63,11 +63,15 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
             readouts.append(browser.evaluate("document.getElementById('time-readout').textContent"))
         (tmp_path / "t0.5.png").write_bytes(shots[0])
         (tmp_path / "t2.0.png").write_bytes(shots[1])
+        browser.evaluate("window.twolink.seek(0.5); document.getElementById('play-button').click()")
+        time.sleep(0.8)
+        playing_at = browser.evaluate("window.twolink.time()")
         requests = list(browser.requests)
         errors = [c for c in browser.console if c.startswith("exception")]
     assert not errors, errors
     assert readouts == ["t = 0.50 s", "t = 2.00 s"]
     assert cursors[1] > cursors[0]  # the plot cursor follows the animation time
+    assert 0.9 < playing_at < 2.9  # the play button runs the animation on the browser's clock
     for rgb in (BLUE, ORANGE):
         a, b = _pixels(shots[0], rgb), _pixels(shots[1], rgb)
         assert len(a) > 300 and len(b) > 300, f"link colour {rgb} not drawn: {len(a)}, {len(b)} pixels"

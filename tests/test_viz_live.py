@@ -3,6 +3,7 @@ the `twolink view` command."""
 
 from __future__ import annotations
 
+import re
 import socket
 import subprocess
 import sys
@@ -91,7 +92,9 @@ def test_play_streams_at_the_requested_speed(arm, run, viewer):
     play(arm, run, viewer=viewer, wait=False, speed=0.5, record=False, log=lines.append)
     elapsed = time.monotonic() - start
     assert elapsed >= 0.6
-    assert lines == [f"meshcat: open {viewer.url}"]
+    assert lines[0] == f"meshcat: open {viewer.url}" and len(lines) == 2
+    match = re.fullmatch(r"played 0.3 s of motion in ([0-9.]+) s \((\d+) frames, \d+ per second\)", lines[1])
+    assert match and 0.6 <= float(match.group(1)) < 5 and int(match.group(2)) >= 10
     with pytest.raises(TrajectoryMismatchError, match=r"joints \['joint1', 'joint2'\] do not match the arm erd:ur5"):
         play(load_arm("erd:ur5"), run, viewer=viewer, wait=False)
 

@@ -109,13 +109,16 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
     details = (f"{len(trajectory.t)} samples over {float(trajectory.t[-1] - trajectory.t[0]):.4g} s, "
                f"{meta.method} rtol {meta.rtol:g}; relative energy drift {drift:.2e}; "
                f"animation {len(frames.times)} frames at {fps:g} fps. "
-               "Scrub with the Animations panel or click a plot.")
+               "Play and scrub with the bar below (or meshcat's Animations panel), or click a plot.")
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
         f"<title>{html.escape(title)}</title>\n<style>\n{_asset('page.css')}</style>\n</head>\n<body>\n"
         "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
         f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
+        "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
+        "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
+        "aria-label=\"animation time\"></div>"
         "<div id=\"plots\"></div></div>\n</div>\n"
         f"<script>\n{_meshcat_script()}\n</script>\n"
         f"<script id=\"twolink-data\" type=\"application/json\">{payload}</script>\n"

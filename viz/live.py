@@ -264,7 +264,9 @@ def play(
             say("waiting for a browser" + ("" if timeout is None else f" (up to {timeout:g} s)") + " ...")
             viewer.wait_for_browser(timeout)
             time.sleep(0.5)  # let the page build the scene it has just been sent
-        _stream(viewer, scene, trajectory, speed=speed, loop=loop)
+        shown, wall = _stream(viewer, scene, trajectory, speed=speed, loop=loop)
+        say(f"played {float(trajectory.t[-1] - trajectory.t[0]):g} s of motion in {wall:.2f} s "
+            f"({shown} frames, {shown / max(wall, 1e-9):.0f} per second)")
         if record:
             viewer.send(Command("delete", TIME_PATH, {"type": "delete", "path": TIME_PATH}))
             frames = make_frames(scene, trajectory, fps)
@@ -277,7 +279,9 @@ def play(
     return viewer
 
 
-def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, speed: float, loop: bool) -> None:
+def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, speed: float,
+            loop: bool) -> tuple[int, float]:
+    """Send poses in real time; returns (frames sent, wall time [s]) of the last pass."""
     t, q, v = trajectory.t, trajectory.q, trajectory.v
     t_start, t_end = float(t[0]), float(t[-1])
     scale = scene.torque_scale(q)
@@ -287,6 +291,7 @@ def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, spee
     while True:
         trail: deque[tuple[float, np.ndarray]] = deque()
         wall0 = time.monotonic()
+        shown = 0
         last_text = -np.inf
         while True:
             now = time.monotonic()
@@ -306,11 +311,12 @@ def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, spee
             if now - last_text >= TEXT_PERIOD or sim_t >= t_end:
                 viewer.send(text_command(TIME_PATH, f"t = {sim_t:.2f} s", text_width))
                 last_text = now
+            shown += 1
             if sim_t >= t_end:
                 break
             time.sleep(max(0.0, period - (time.monotonic() - now)))
         if not loop:
-            return
+            return shown, time.monotonic() - wall0
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:

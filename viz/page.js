@@ -83,13 +83,24 @@
     return trail;
   }
   var shown = -1;
+  // ---------------------------------------------------------------- play/pause and scrub bar
+  var button = document.getElementById("play-button"), slider = document.getElementById("time-slider");
+  slider.max = duration;
+  slider.step = Math.max(duration / 2000, 1e-4);
+  slider.addEventListener("input", function () { seek(parseFloat(slider.value)); });
+  button.addEventListener("click", function () {
+    if (animator.playing) { animator.pause(); }
+    else { if (now() >= duration - 1e-9) seek(0); animator.play(); }
+  });
   function update() {
+    button.textContent = animator.playing ? "pause" : "play";
     var t = now();
     if (t !== shown) {
       shown = t;
       var x = tx(t0 + t);
       cursors.forEach(function (c) { c.setAttribute("x1", x); c.setAttribute("x2", x); });
       readout.textContent = "t = " + (t0 + t).toFixed(2) + " s";
+      if (document.activeElement !== slider) slider.value = t;
       var line = trailObject();
       if (line && line.geometry) {
         var k = Math.round(t * data.trail.fps), n = Math.round(data.trail.seconds * data.trail.fps);
