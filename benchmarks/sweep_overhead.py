@@ -107,6 +107,25 @@ def measure(n: int, t_final: float, dt: float, inertia: str, chunk: int, springs
     return out
 
 
+def dt_check(n: int, t_final: float, dt: float, inertia: str) -> dict:
+    """How much the map's first flip times move when dt is divided by 4 (on an n x n grid)."""
+    from twolink_pin.sweep.compute import compute_points
+
+    arm = load_arm(TwoLinkParameters.paper(inertia))  # type: ignore[arg-type]
+    axes = [f"q1={Q1_RANGE[0]!r}:{Q1_RANGE[1]!r}:{n}", f"q2={Q2_RANGE[0]!r}:{Q2_RANGE[1]!r}:{n}"]
+    first = []
+    for step in (dt, dt / 4):
+        study = grid_study(arm, axes, t_final=t_final, dt=step, keep=["flip_time"], chunk_points=n * n)
+        flips = compute_points(study, study.space.values(study.region((0, 0))), n * n)["flip_time"]
+        first.append(np.where(np.isnan(flips), np.inf, flips).min(axis=1))
+    a, b = first
+    both = np.isfinite(a) & np.isfinite(b)
+    diff = np.abs(a[both] - b[both])
+    return {"grid": [n, n], "dt_s": [dt, dt / 4], "flip_or_not_agree": float(np.mean(np.isfinite(a) == np.isfinite(b))),
+            "fraction_flipped": float(both.mean()), "max_abs_difference_s": float(diff.max()) if diff.size else 0.0,
+            "fraction_differing_by_more_than_1ms": float(np.mean(diff > 1e-3)) if diff.size else 0.0}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n", type=int, default=512, help="grid points per axis (default 512)")
@@ -120,9 +139,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--png", type=Path, default=None, help="write the map of the last run here")
     parser.add_argument("--store", type=Path, default=None, help="keep the last run's store here")
     parser.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON here")
+    parser.add_argument("--dt-check", type=int, default=48, metavar="N",
+                        help="also compare first flip times at dt and dt/4 on an N x N grid (0: skip; default 48)")
     args = parser.parse_args(argv)
     result = measure(args.n, args.t_final, args.dt, args.inertia, args.chunk,
                      tuple(args.springs) if args.springs else None, tuple(args.workers), args.png, args.store)
+    if args.dt_check:
+        result["dt_check"] = dt_check(args.dt_check, args.t_final, args.dt, args.inertia)
     text = json.dumps(result, indent=2)
     print(text)
     if args.json is not None:

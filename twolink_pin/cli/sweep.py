@@ -16,6 +16,7 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import ParameterError
+from . import _Parser
 from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
 
 SUBCOMMANDS = ("run", "show", "plot")
@@ -42,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "'sweep show STORE' prints a store's study and progress; 'sweep plot STORE' draws a map.",
     )
     parser.__class__ = _sweep_parser_class(type(parser))
-    inner = parser.add_subparsers(dest="sweep_command", metavar="{run,show,plot}", parser_class=type(parser).__mro__[1])
+    inner = parser.add_subparsers(dest="sweep_command", metavar="{run,show,plot}", parser_class=_Parser)
 
     run = inner.add_parser("run", help="run (or resume) a study", description=(
         "Simulate every point of a grid / list / random samples from SOURCE (a URDF path, 'erd:NAME' or "
