@@ -211,7 +211,7 @@ def _show(args: argparse.Namespace) -> int:
     print(f"motion      t_final={study.t_final:g} s, dt={study.dt:g} s ({study.steps} steps), method={study.method}, "
           f"backend={study.backend}")
     print(f"keeps       {', '.join(store.array_names())}")
-    print(f"chunks      {done}/{total} done ({100.0 * done / total:.1f} %), {study.chunk} points each")
+    print(f"chunks      {done}/{total} done ({100.0 * done / total:.1f} %), {' x '.join(map(str, study.chunk))} points each")
     return 0
 
 
