@@ -4,6 +4,7 @@ the `twolink view` command."""
 from __future__ import annotations
 
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -68,6 +69,8 @@ def test_busy_port_is_a_clear_error():
         port = s.getsockname()[1]
         with pytest.raises(ViewerServerError, match=rf"web port {port} on 127.0.0.1 is busy"):
             LiveViewer(port=port)
+        with pytest.raises(ViewerServerError, match=rf"ZMQ port {port} on 127.0.0.1 is busy"):
+            LiveViewer(zmq_port=port)
 
 
 def test_silent_server_times_out_instead_of_hanging():
@@ -121,3 +124,30 @@ def test_cli_view_refuses_another_arms_run(run, tmp_path):
     result = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--speed", "0"],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 1 and "--speed must be > 0" in result.stderr
+
+
+def test_cli_view_embedded_server_and_loop(run, viewer, tmp_path):
+    """--exit plays on an embedded server and stops it; --loop keeps replaying until Ctrl-C."""
+    saved = tmp_path / "run.npz"
+    run.save(saved)
+    done = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--no-wait", "--exit"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    url = re.search(r"meshcat: open (http://127\.0\.0\.1:(\d+)/static/)", done.stdout)
+    assert url and "played" in done.stdout
+    assert _listening(int(url.group(2))) == []  # the embedded server is gone
+    looping = subprocess.Popen([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--zmq-url",
+                                viewer.zmq_url, "--no-wait", "--loop"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        assert looping.stdout.readline().startswith("meshcat: open")
+        time.sleep(1.5)  # five passes of the 0.3 s run
+        assert looping.poll() is None
+        looping.send_signal(signal.SIGINT)
+        out, err = looping.communicate(timeout=30)
+    finally:
+        if looping.poll() is None:
+            looping.kill()
+            looping.wait()
+    assert looping.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert "played" not in out
