@@ -1,0 +1,186 @@
+"""Writing the results: JSON, a markdown summary and PNG plots, each written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, results: dict[str, Any]) -> None:
+    write_atomic(path, (json.dumps(results, indent=2, allow_nan=False, default=_plain) + "\n").encode())
+
+
+def _plain(x: Any) -> Any:
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
+
+
+def _num(x: float | None, digits: int = 3) -> str:
+    return "—" if x is None else f"{x:.{digits}g}"
+
+
+def _rate(x: float | None) -> str:
+    return "disagree" if x is None else f"{x / 1e6:.3g}"
+
+
+def markdown(results: dict[str, Any]) -> str:
+    """The human summary of a run."""
+    m = results["machine"]
+    out = [
+        f"# twolink bench{' --quick' if results['quick'] else ''}",
+        "",
+        f"Machine: {m['cpu']}, {m['nproc']} usable cores (nproc), load average at start "
+        f"{', '.join(f'{x:.2f}' for x in m['load_average_at_start'] or [])}; Python {m['python']}; "
+        + ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v) + ".",
+        "",
+        f"_{results['note']}_",
+        "",
+        "## Targets (ratios measured in this run)",
+        "",
+        "| target | goal | measured | met |",
+        "| --- | ---: | ---: | :---: |",
+    ]
+    for t in results["targets"]:
+        met = "—" if t["met"] is None else ("yes" if t["met"] else "**no**")
+        out.append(f"| {t['name']} | >= {t['goal']:g}x | {_num(t['ratio'])}x | {met} |")
+    sec = results["sections"]
+    if "per_call" in sec:
+        out += ["", "## 1. Per-call cost [us per call, from Python]", ""]
+        for quantity in ("forward_dynamics", "inverse_dynamics", "mass_matrix"):
+            engines: list[str] = []
+            for rec in sec["per_call"]:
+                for e in (rec.get("timings_us") or {}).get(quantity, {}):
+                    if e not in engines:
+                        engines.append(e)
+            out += [f"**{quantity.replace('_', ' ')}**", "", "| arm (nv) | " + " | ".join(engines) + " |",
+                    "| --- |" + " ---: |" * len(engines)]
+            for rec in sec["per_call"]:
+                row = (rec.get("timings_us") or {}).get(quantity)
+                cells = [_num(row.get(e)) if row else "disagree" for e in engines]
+                out.append(f"| {rec['arm']} ({rec['nv']}) | " + " | ".join(cells) + " |")
+            out.append("")
+        worst = max(max(v for k, v in r["agreement"].items() if isinstance(v, float) and k != "tolerance")
+                    for r in sec["per_call"])
+        out.append(f"Largest relative disagreement between engines (FD, ID, M): {worst:.2g}.")
+    if "work_precision" in sec:
+        wp = sec["work_precision"]
+        out += ["", "## 2. Work-precision, the paper's run (10 s from q = (pi/3, pi/4))", "",
+                f"Reference: DOP853 at rtol = 1e-14 (uncertainty {wp['reference']['uncertainty']:.2g}); "
+                f"final state {', '.join(f'{x:.6f}' for x in wp['reference']['final_state'])} (q1, q2, v1, v2).",
+                "", "| engine | method | setting | final-state error | seconds |", "| --- | --- | --- | ---: | ---: |"]
+        for r in wp.get("runs") or []:
+            out.append(f"| {r['engine']} | {r['method']} | {r['setting']} | {r['error']:.2g} | {r['seconds']:.3g} |")
+    if "throughput" in sec:
+        th = sec["throughput"]
+        out += ["", f"## 3. Batched throughput [M motion-steps/s], RK4, dt = {th['dt']:g} s, "
+                f"{th['threads']} threads", "",
+                "| B | steps | closed-form | pinocchio | mujoco rollout | closed-form / mujoco | pinocchio / mujoco |",
+                "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        for r in th["rows"]:
+            rate = r["motion_steps_per_second"]
+            mj = rate.get("mujoco rollout")
+            ratio = [(_num(rate[k] / mj) if rate.get(k) and mj else "—") for k in ("closed-form", "pinocchio")]
+            out.append(f"| {r['B']} | {r['steps']} | {_rate(rate.get('closed-form'))} | {_rate(rate.get('pinocchio'))}"
+                       f" | {_rate(mj)} | {ratio[0]} | {ratio[1]} |")
+    if "threads" in sec:
+        out += ["", "## 4. Thread scaling [M motion-steps/s], RK4", "",
+                "| B | threads | pinocchio | mujoco rollout |", "| ---: | ---: | ---: | ---: |"]
+        for r in sec["threads"]["rows"]:
+            rate = r["motion_steps_per_second"]
+            out.append(f"| {r['B']} | {r['threads']} | {_rate(rate.get('pinocchio'))} | {_rate(rate.get('mujoco rollout'))} |")
+    if "memory" in sec:
+        mem = sec["memory"]
+        out += ["", "## Memory", ""]
+        if "error" in mem:
+            out.append(f"The million-motion run failed: {mem['error']}")
+        else:
+            out.append(f"{mem['B']:,} two-link motions, {mem['steps']} steps, S = 2, chunks of {mem['chunk_size']:,}: "
+                       f"peak RSS {mem['peak_rss_mib']:.0f} MiB (after imports {mem['baseline_rss_mib']:.0f} MiB; "
+                       f"inputs and outputs {mem['inputs_and_outputs_mib']:.0f} MiB), {mem['seconds']:.2f} s.")
+    for t in results["targets"]:
+        if t.get("why"):
+            out += ["", f"**{t['name']}**: {t['why']}"]
+    out.append("")
+    return "\n".join(out)
+
+
+def plots(results: dict[str, Any], stem: Path) -> list[Path]:
+    """PNG plots next to the JSON: work-precision, throughput against B, per-call cost against nv."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    sec = results["sections"]
+    wp = sec.get("work_precision", {}).get("runs")
+    if wp:
+        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        for key in dict.fromkeys((r["engine"], r["method"]) for r in wp):
+            rs = [r for r in wp if (r["engine"], r["method"]) == key]
+            ax.loglog([r["seconds"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=" ".join(key))
+        ax.axhline(sec["work_precision"]["target_error"], color="grey", ls=":", lw=1)
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("final-state error")
+        ax.set_title("Work-precision, the paper's 10 s run")
+        ax.legend(fontsize=7)
+        written.append(_save(fig, stem, "work_precision"))
+    th = sec.get("throughput", {}).get("rows")
+    if th:
+        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        for engine in ("closed-form", "pinocchio", "mujoco rollout"):
+            pts = [(r["B"], r["motion_steps_per_second"].get(engine)) for r in th]
+            pts = [(b, x) for b, x in pts if x]
+            if pts:
+                ax.loglog(*zip(*pts), "o-", label=engine)
+        ax.set_xlabel("batch size B")
+        ax.set_ylabel("motion-steps per second")
+        ax.set_title("Batched RK4 throughput, two-link arm")
+        ax.legend()
+        written.append(_save(fig, stem, "throughput"))
+    pc = sec.get("per_call")
+    if pc:
+        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        for engine in ("pinocchio aba", "mujoco mj_forward", "twolink Arm.forward_dynamics",
+                       "pinocchio abaInParallel, per state of 10^4, 1 thread"):
+            pts = [(r["nv"], r["timings_us"]["forward_dynamics"].get(engine)) for r in pc if r.get("timings_us")]
+            pts = sorted((n, x) for n, x in pts if x)
+            if pts:
+                ax.loglog(*zip(*pts), "o-", label=engine)
+        ax.set_xlabel("joints nv")
+        ax.set_ylabel("forward dynamics [us per state]")
+        ax.set_title("Per-call cost against the number of joints")
+        ax.legend(fontsize=7)
+        written.append(_save(fig, stem, "per_call"))
+    return written
+
+
+def _save(fig, stem: Path, name: str) -> Path:  # noqa: ANN001
+    import io
+
+    import matplotlib.pyplot as plt
+
+    path = stem.with_name(f"{stem.name}_{name}.png")
+    buffer = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buffer, format="png", dpi=110)
+    plt.close(fig)
+    write_atomic(path, buffer.getvalue())
+    return path

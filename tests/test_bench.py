@@ -1,0 +1,148 @@
+"""The benchmark suite: the MJCF twin agrees with Pinocchio, a disagreement is reported
+instead of a speed, MuJoCo's absence is a clear error, and `twolink bench --quick`
+writes every section (structure and agreement only: no timed assertion)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from twolink_pin import Spring
+from twolink_pin.errors import TwoLinkError
+
+mujoco = pytest.importorskip("mujoco", reason="the benchmarks need MuJoCo (the 'bench' extra)")
+
+from twolink_pin.benchmarks import mjcf, throughput  # noqa: E402
+from twolink_pin.benchmarks.agreement import AGREEMENT_TOLERANCE, dynamics_agreement  # noqa: E402
+from twolink_pin.benchmarks.arms import bench_arm, chain_urdf  # noqa: E402
+from twolink_pin.benchmarks.suite import SECTIONS  # noqa: E402
+
+
+def test_mjcf_uses_radians_and_carries_springs_rest_angles_and_damping():
+    arm = bench_arm("two-link")
+    text = mjcf.arm_mjcf(arm)
+    assert '<compiler angle="radian"' in text and 'contact="disable"' in text
+    assert f'springref="{float(arm.rest_angles[0])!r}"' in text  # pi/2 [rad], not degrees
+    assert f'stiffness="{float(arm.stiffness[0])!r}"' in text and f'damping="{float(arm.damping[1])!r}"' in text
+    model = mjcf.mujoco_model(arm)
+    np.testing.assert_allclose(model.qpos_spring, arm.rest_angles, rtol=0, atol=0)
+    np.testing.assert_allclose(model.jnt_stiffness, arm.stiffness)
+    np.testing.assert_allclose(model.dof_damping, arm.damping)
+
+
+@pytest.mark.parametrize("name", ["two-link", "ur5", "chain-7"])
+def test_mujoco_twin_computes_the_same_dynamics_as_pinocchio(name):
+    arm = bench_arm(name)
+    agreement = dynamics_agreement(arm, mjcf.mujoco_model(arm))
+    assert agreement["agree"], agreement
+    assert agreement["forward_dynamics"] < 1e-11 and agreement["mass_matrix"] < 1e-11
+
+
+def test_a_different_arm_in_mujoco_is_reported_as_disagreeing():
+    arm = bench_arm("two-link")
+    other = arm.replace(springs=[Spring(arm.stiffness[0] + 1.0, arm.rest_angles[0]), arm.springs[1]])
+    agreement = dynamics_agreement(arm, mjcf.mujoco_model(other))
+    assert not agreement["agree"]
+    assert agreement["forward_dynamics"] > AGREEMENT_TOLERANCE
+    mj = throughput.MujocoRollout(other)
+    try:
+        row = throughput._measure(arm, mj, b=4, steps=50, threads=1, repeats=1)
+    finally:
+        mj.close()
+    rates = row["motion_steps_per_second"]
+    assert rates["closed-form"] is None and rates["pinocchio"] is None  # no speed for a disagreeing engine
+    assert row["final_state_disagreement"]["closed-form"] > AGREEMENT_TOLERANCE
+
+
+def test_planar_inertia_is_completed_only_where_mujoco_needs_it():
+    valid = np.diag([0.3, 0.4, 0.5])
+    np.testing.assert_array_equal(mjcf.realisable_inertia(valid), valid)
+    fixed = mjcf.realisable_inertia(np.diag([0.0, 0.0, 1.0]))
+    eig = np.linalg.eigvalsh(fixed)
+    assert eig.min() > 0 and eig[0] + eig[1] >= eig[2]
+    assert fixed[2, 2] == pytest.approx(1.0, abs=1e-15)  # the moment about the joint axis is kept
+
+
+def test_chain_urdf_has_the_requested_joints():
+    from twolink_pin import load_arm
+
+    arm = load_arm(chain_urdf(5))
+    assert arm.nv == 5 and arm.joint_names == tuple(f"j{i}" for i in range(5))
+
+
+def test_missing_mujoco_names_the_bench_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # makes `import mujoco` fail
+    with pytest.raises(mjcf.MujocoMissing, match=r"pip install 'twolink-pin\[bench\]'"):
+        mjcf.import_mujoco()
+
+
+def test_bad_output_path_is_one_line_error_before_any_benchmark(tmp_path):
+    missing = tmp_path / "no" / "such" / "out.json"
+    done = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "bench", "--quick", "--out", str(missing)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1
+    assert done.stderr.strip().count("\n") == 0 and "does not exist" in done.stderr
+    assert "Traceback" not in done.stderr
+    with pytest.raises(TwoLinkError, match=r"expected a \.json file name"):
+        from twolink_pin.benchmarks.suite import check_output_path
+
+        check_output_path(tmp_path / "out.txt")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "results.json"
+    done = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "bench", "--quick", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return out, json.loads(out.read_text()), done.stdout
+
+
+def test_quick_bench_writes_every_section_and_file(quick_run):
+    out, results, stdout = quick_run
+    assert results["schema"] == "twolink-bench/1" and results["quick"] is True
+    assert set(results["sections"]) == set(SECTIONS)
+    assert results["machine"]["nproc"] >= 1 and results["machine"]["cpu"]
+    assert stdout == out.with_suffix(".md").read_text() + "\n"  # the CLI prints the markdown it wrote
+    for path in results["files"]["plots"]:
+        assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    assert len(results["files"]["plots"]) == 3
+    assert "## 3. Batched throughput" in stdout and "| B |" in stdout
+
+
+def test_quick_bench_engines_agree_before_any_speed(quick_run):
+    _, results, _ = quick_run
+    sec = results["sections"]
+    for record in sec["per_call"]:
+        assert record["agreement"]["agree"], record["arm"]
+        for quantity in ("forward_dynamics", "inverse_dynamics", "mass_matrix"):
+            assert all(t > 0 for t in record["timings_us"][quantity].values())
+    assert {r["nv"] for r in sec["per_call"]} >= {2, 6, 12}
+    assert sec["work_precision"]["agreement"]["agree"]
+    assert sec["work_precision"]["reference"]["uncertainty"] < 1e-9
+    engines = {(r["engine"], r["method"]) for r in sec["work_precision"]["runs"]}
+    assert ("mujoco mj_step loop", "RK4") in engines and ("mujoco mj_step loop", "Euler") in engines
+    assert any(e == "twolink simulate" for e, _ in engines)
+    assert [r["B"] for r in sec["throughput"]["rows"]] == [1, 100, 2000]
+    for row in sec["throughput"]["rows"] + sec["threads"]["rows"]:
+        assert all(d < AGREEMENT_TOLERANCE for d in row["final_state_disagreement"].values())
+        assert all(x is not None and x > 0 for x in row["motion_steps_per_second"].values())
+    assert {r["threads"] for r in sec["threads"]["rows"]} == {1, results["machine"]["nproc"]}
+
+
+def test_quick_bench_reports_targets_as_ratios_and_memory(quick_run):
+    _, results, _ = quick_run
+    targets = results["targets"]
+    assert len(targets) == 3
+    for t in targets:
+        assert t["ratio"] is not None and math.isfinite(t["ratio"]) and t["ratio"] > 0
+        assert t["met"] == (t["ratio"] >= t["goal"])
+        if not t["met"]:
+            assert t["why"].startswith("missed:") and "Profile" in t["why"]
+    memory = results["sections"]["memory"]
+    assert memory["B"] == 1_000_000 and memory["finite"] and memory["peak_rss_mib"] > memory["baseline_rss_mib"]
