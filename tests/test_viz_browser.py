@@ -10,11 +10,11 @@ import time
 import numpy as np
 import pytest
 from PIL import Image
+from twolink_pin.viz import LiveViewer, export_html, play
+from twolink_pin.viz.browser import Browser, find_chromium
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
 from twolink_pin.simulation import simulate
-from twolink_pin.viz import LiveViewer, export_html, play
-from twolink_pin.viz.browser import Browser, find_chromium
 
 pytestmark = pytest.mark.skipif(find_chromium() is None, reason="needs Debian's chromium (CI installs it in .ci/run)")
 
@@ -93,7 +93,7 @@ def test_live_stream_shows_the_arm_in_a_browser():
             try:
                 play(arm, run, viewer=viewer, timeout=60.0, log=lambda s: None)
                 outcome["ok"] = True
-            except Exception as err:  # reported below
+            except Exception as err:  # noqa: BLE001 - reported by the main thread below
                 outcome["error"] = err
 
         thread = threading.Thread(target=stream)

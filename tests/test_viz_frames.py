@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import umsgpack
-
-from twolink_pin import Spring, TwoLinkParameters, closed_form, load_arm
-from twolink_pin.simulation import simulate
 from twolink_pin.viz import TrajectoryMismatchError, VizError, export_html
 from twolink_pin.viz.animation import frame_times, make_frames
 from twolink_pin.viz.scene import ArmScene
+
+from twolink_pin import Spring, TwoLinkParameters, closed_form, load_arm
+from twolink_pin.simulation import simulate
 
 PAPER = TwoLinkParameters.paper()
 
@@ -34,7 +34,7 @@ def short_run(paper_arm):
 
 def _page_commands(path: Path) -> list[dict]:
     text = path.read_text(encoding="utf-8")
-    payload = re.search(r'<script id="twolink-data" type="application/json">(.*?)</script>', text, re.S).group(1)
+    payload = re.search(r'<script id="twolink-data" type="application/json">(.*?)</script>', text, re.DOTALL).group(1)
     data = json.loads(payload.replace("<\\/", "</"))
     return [umsgpack.unpackb(base64.b64decode(c)) for c in data["commands"]], data
 
@@ -61,7 +61,7 @@ def test_page_link_transforms_equal_closed_form_kinematics(paper_arm, short_run,
     """Frames at the sample times: joint 2 and the tip placed as closed_form.joint_positions."""
     page = tmp_path / "run.html"
     export_html(paper_arm, short_run, page, fps=100.0)
-    commands, data = _page_commands(page)
+    commands, _ = _page_commands(page)
     static = _static(commands)
     anim = next(c for c in commands if c["type"] == "set_animation")
     clips = {a["path"]: a["clip"] for a in anim["animations"]}

@@ -13,11 +13,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from twolink_pin.viz import (
+    BrowserTimeoutError,
+    LiveViewer,
+    TrajectoryMismatchError,
+    ViewerServerError,
+    play,
+)
 
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.cli import main
 from twolink_pin.simulation import simulate
-from twolink_pin.viz import BrowserTimeoutError, LiveViewer, TrajectoryMismatchError, ViewerServerError, play
 
 
 @pytest.fixture(scope="module")
@@ -117,12 +123,12 @@ def test_cli_view_refuses_another_arms_run(run, tmp_path):
     saved = tmp_path / "run.npz"
     run.save(saved)
     result = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--source", "erd:ur5",
-                             "--html", str(tmp_path / "x.html")], capture_output=True, text=True, timeout=120)
+                             "--html", str(tmp_path / "x.html")], capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == 1
     assert result.stderr.count("\n") == 1 and "joints" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "x.html").exists()
     result = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--speed", "0"],
-                            capture_output=True, text=True, timeout=120)
+                            capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == 1 and "--speed must be > 0" in result.stderr
 
 
@@ -131,7 +137,7 @@ def test_cli_view_embedded_server_and_loop(run, viewer, tmp_path):
     saved = tmp_path / "run.npz"
     run.save(saved)
     done = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--no-wait", "--exit"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     url = re.search(r"meshcat: open (http://127\.0\.0\.1:(\d+)/static/)", done.stdout)
     assert url and "played" in done.stdout

@@ -5,16 +5,21 @@ animation controls and the angle, velocity and energy plots beside it); :func:`p
 streams a motion to a meshcat server in real time.
 """
 
-from .errors import BrowserTimeoutError, TrajectoryMismatchError, ViewerServerError, VizError
+from .errors import (
+    BrowserTimeoutError,
+    TrajectoryMismatchError,
+    ViewerServerError,
+    VizError,
+)
 from .html import export_html
 from .live import LiveViewer, play
 
 __all__ = [
     "BrowserTimeoutError",
+    "LiveViewer",
     "TrajectoryMismatchError",
     "ViewerServerError",
     "VizError",
-    "LiveViewer",
     "export_html",
     "play",
 ]

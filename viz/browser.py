@@ -64,27 +64,31 @@ class Browser:
     requests: list[Request] = field(default_factory=list)
     console: list[str] = field(default_factory=list)
 
-    def __enter__(self) -> Browser:
+    def __enter__(self) -> Browser:  # noqa: PYI034
         exe = find_chromium()
         if exe is None:
             raise VizError("no chromium on PATH (install Debian's 'chromium')")
         self._profile = tempfile.mkdtemp(prefix="twolink-chromium-")
-        to_child_r, self._to_child = os.pipe()
-        self._from_child, from_child_w = os.pipe()
-
-        def wire() -> None:  # runs in the child: the protocol reads fd 3 and writes fd 4
-            read_end = fcntl.fcntl(to_child_r, fcntl.F_DUPFD, 10)
-            write_end = fcntl.fcntl(from_child_w, fcntl.F_DUPFD, 10)
-            os.dup2(read_end, 3)
-            os.dup2(write_end, 4)
-
+        bash = shutil.which("bash")
+        if bash is None:
+            raise VizError("bash is needed to hand chromium its DevTools pipe")
+        read_end, self._to_child = os.pipe()
+        self._from_child, write_end = os.pipe()
+        # The protocol reads fd 3 and writes fd 4 of the browser.  bash moves the pipe
+        # ends there (from fds >= 10, so that no move clobbers the other); no Python
+        # code runs between fork and exec, which keeps this safe with threads.
+        low = (read_end, write_end)
+        read_end, write_end = (fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 10) for fd in low)
+        for fd in low:
+            os.close(fd)
+        script = f'exec "$@" 3<&{read_end} 4>&{write_end} {read_end}<&- {write_end}>&-'
         args = [exe, *FLAGS, f"--user-data-dir={self._profile}", f"--window-size={self.width},{self.height}",
                 "--remote-debugging-pipe", "about:blank"]
-        self._proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL, pass_fds=(3, 4),
-                                      preexec_fn=wire)
-        os.close(to_child_r)
-        os.close(from_child_w)
+        self._proc = subprocess.Popen([bash, "-c", script, "chromium", *args], stdin=subprocess.DEVNULL,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      pass_fds=(read_end, write_end))
+        os.close(read_end)
+        os.close(write_end)
         self._buffer = b""
         self._next_id = 0
         self._events: list[dict] = []

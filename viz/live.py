@@ -29,10 +29,26 @@ import zmq
 from twolink_pin.arm import Arm
 from twolink_pin.trajectory import Trajectory
 
-from .animation import DEFAULT_FPS, animation_command, check_trajectory, hermite, make_frames
+from .animation import (
+    DEFAULT_FPS,
+    animation_command,
+    check_trajectory,
+    hermite,
+    make_frames,
+)
 from .errors import BrowserTimeoutError, ViewerServerError, VizError
-from .scene import TIME_PATH, TRAIL_PATH, ArmScene, Command, coil_colour, set_object, set_property, set_transform, \
-    text_command, trail_object
+from .scene import (
+    TIME_PATH,
+    TRAIL_PATH,
+    ArmScene,
+    Command,
+    coil_colour,
+    set_object,
+    set_property,
+    set_transform,
+    text_command,
+    trail_object,
+)
 
 REQUEST_TIMEOUT = 10.0  # [s] for one request to the server
 START_TIMEOUT = 30.0  # [s] for the embedded server to come up
@@ -188,7 +204,7 @@ class LiveViewer:
             self._finalizer()
             self._proc = None
 
-    def __enter__(self) -> LiveViewer:
+    def __enter__(self) -> LiveViewer:  # noqa: PYI034
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -71,7 +71,7 @@ def set_property(path: str, key: str, value: object) -> Command:
 
 
 def _hex(rgba: Sequence[float]) -> int:
-    r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
+    r, g, b = (round(255 * min(max(float(c), 0.0), 1.0)) for c in rgba[:3])
     return (r << 16) | (g << 8) | b
 
 
