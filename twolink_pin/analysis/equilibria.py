@@ -6,9 +6,9 @@ An equilibrium under a constant motor torque :math:`\tau` (zero by default) solv
 
     r(q) = G(q) + K (q - q_0) - \tau = 0, \qquad q \in [lo_1, hi_1] \times \dots
 
-It is found by Newton-type root finding (``scipy.optimize.root``, Powell's hybrid
-method with the analytic Jacobian :math:`H = \partial G/\partial q + K`) from every
-point of a grid over the box, polished by Newton steps, deduplicated, and classified by
+It is found by damped Newton (Levenberg-Marquardt) root finding with the analytic
+Jacobian :math:`H = \partial G/\partial q + K`, run from every point of a grid over
+the box at once, polished by Newton steps, deduplicated, and classified by
 the eigenvalues of :math:`H`: all positive is a stable equilibrium (a minimum of the
 potential), any negative is unstable (a saddle or maximum; the number of negative
 eigenvalues is its index), a zero eigenvalue is degenerate (not isolated, or where the
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
+import pinocchio as pin
 import scipy.stats.qmc
 from numpy.typing import ArrayLike, NDArray
 
@@ -37,7 +37,7 @@ from .statics import potential_energy, potential_hessian, static_residual
 FloatArray = NDArray[np.float64]
 
 DEFAULT_SPACING = math.pi / 6.0  # [rad] between grid starting points
-DEFAULT_MAX_STARTS = 20000
+DEFAULT_MAX_STARTS = 4096
 
 
 @dataclass(frozen=True)
@@ -131,6 +131,63 @@ def _polish(arm: Arm, q: FloatArray, tau: FloatArray | None, iterations: int = 8
     return best
 
 
+def _residual_and_hessian(arm: Arm, x: FloatArray, tau: FloatArray | None) -> tuple[FloatArray, FloatArray]:
+    """``r = G + K (q - q0) - tau`` ``(S, nv)`` and ``H = dG/dq + K`` ``(S, nv, nv)`` at the rows of ``x``."""
+    model, data = arm.model, arm.model.createData()
+    k, q0 = arm.stiffness, arm.rest_angles
+    r = np.empty_like(x)
+    h = np.empty(x.shape + (x.shape[1],))
+    for i, q in enumerate(x):
+        r[i] = pin.computeGeneralizedGravity(model, data, q)
+        h[i] = pin.computeGeneralizedGravityDerivatives(model, data, q)
+    r += k * (x - q0)
+    if tau is not None:
+        r -= tau
+    h += np.diag(k)
+    return r, h
+
+
+def _solve_batch(arm: Arm, starts: FloatArray, tau: FloatArray | None, box: FloatArray,
+                 iterations: int = 60, max_step: float = 0.5) -> FloatArray:
+    """Levenberg-Marquardt on r(q) = 0 from every start at once; returns the end points ``(S, nv)``.
+
+    Steps are damped (``(H^T H + mu I) dq = -H^T r``, ``mu`` adapted per start) and
+    capped at ``max_step`` [rad], so that a start converges to a root near it rather
+    than jumping across the box.  Starts that leave the box by more than its width stop.
+    """
+    x = starts.astype(float).copy()
+    r, h = _residual_and_hessian(arm, x, tau)
+    cost = np.sum(r**2, axis=1)
+    mu = np.full(len(x), 1e-6)
+    active = np.ones(len(x), dtype=bool)
+    width = box[:, 1] - box[:, 0]
+    eye = np.eye(x.shape[1])
+    for _ in range(iterations):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        hi, ri = h[idx], r[idx]
+        hth = np.einsum("sji,sjk->sik", hi, hi)
+        scale = np.maximum(np.trace(hth, axis1=1, axis2=2) / x.shape[1], 1e-300)
+        lhs = hth + (mu[idx] * scale)[:, None, None] * eye
+        step = -np.linalg.solve(lhs, np.einsum("sji,sj->si", hi, ri)[..., None])[..., 0]
+        norm = np.max(np.abs(step), axis=1)
+        step *= np.minimum(1.0, max_step / np.maximum(norm, 1e-300))[:, None]
+        trial = x[idx] + step
+        r_new, h_new = _residual_and_hessian(arm, trial, tau)
+        cost_new = np.sum(r_new**2, axis=1)
+        better = cost_new < cost[idx]
+        good = idx[better]
+        x[good], r[good], h[good], cost[good] = trial[better], r_new[better], h_new[better], cost_new[better]
+        mu[good] = np.maximum(mu[good] / 10.0, 1e-12)
+        mu[idx[~better]] *= 10.0
+        outside = np.any((x[idx] < box[:, 0] - width) | (x[idx] > box[:, 1] + width), axis=1)
+        done = (cost[idx] <= 1e-28) | (norm <= 1e-14 * np.maximum(1.0, np.max(np.abs(x[idx]), axis=1))) \
+            | (mu[idx] > 1e12) | outside
+        active[idx[done]] = False
+    return x
+
+
 def find_equilibria(
     arm: Arm,
     bounds: Sequence[Sequence[float]] | ArrayLike | None = None,
@@ -175,21 +232,13 @@ def find_equilibria(
     starts = starting_points(box, spacing, max_starts, seed)
     slack = 1e-9 * np.maximum(1.0, np.abs(box))
     found: list[FloatArray] = []
-
-    def fun(q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return static_residual(arm, q, tau_vec), potential_hessian(arm, q)
-
-    for start in starts:
-        sol = scipy.optimize.root(fun, start, jac=True, method="hybr")
-        q = np.asarray(sol.x, dtype=float)
-        if not np.all(np.isfinite(q)):
-            continue
+    for q in _solve_batch(arm, starts, tau_vec, box):
         q = _polish(arm, q, tau_vec)
         if np.any(q < box[:, 0] - slack[:, 0]) or np.any(q > box[:, 1] + slack[:, 1]):
             continue
         if np.max(np.abs(static_residual(arm, q, tau_vec))) > tol:
             continue
-        if any(np.max(np.abs(q - other)) <= merge_tol for other in found):
+        if found and np.min(np.max(np.abs(np.asarray(found) - q), axis=1)) <= merge_tol:
             continue
         found.append(q)
     out = sorted((classify(arm, q, tau_vec) for q in found), key=lambda e: (e.potential_energy, tuple(e.q)))

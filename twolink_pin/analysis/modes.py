@@ -59,7 +59,13 @@ class Mode:
 
     @property
     def stable(self) -> bool:
+        """An oscillation (``w^2 > 0``); a zero mode (``w^2 = 0``, neutral) is not."""
         return self.omega_squared > 0.0
+
+    @property
+    def kind(self) -> str:
+        """``"oscillating"``, ``"neutral"`` (w^2 = 0: the joint carries no load) or ``"diverging"``."""
+        return "oscillating" if self.omega_squared > 0 else ("neutral" if self.omega_squared == 0 else "diverging")
 
     @property
     def period(self) -> float:
@@ -72,7 +78,7 @@ class Mode:
             "growth_rate": self.growth_rate,
             "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
             "damping_ratio": self.damping_ratio, "damped_frequency_hz": self.damped_frequency_hz,
-            "shape": self.shape.tolist(), "mac": self.mac, "stable": self.stable,
+            "shape": self.shape.tolist(), "mac": self.mac, "stable": self.stable, "kind": self.kind,
         }
 
 
@@ -132,6 +138,8 @@ def modal_analysis(arm: Arm, q: ArrayLike) -> ModalAnalysis:
     h = potential_hessian(arm, q)
     m = model.mass_matrix
     w2, phi = scipy.linalg.eigh(h, m)
+    # a joint with neither gravity load nor spring has w^2 = 0 up to rounding: make it exact
+    w2 = np.where(np.abs(w2) <= 1e-9 * max(1.0, float(np.max(np.abs(w2)))), 0.0, w2)
     lam, vec = np.linalg.eig(model.A)
     nv = arm.nv
     # Candidate eigenvalues: one of each complex pair (Im > 0) and every real one.
@@ -146,6 +154,8 @@ def modal_analysis(arm: Arm, q: ArrayLike) -> ModalAnalysis:
         z = complex(lam[cand[c]])
         z = complex(0.0 if abs(z.real) <= 1e-12 * scale else z.real,
                     0.0 if abs(z.imag) <= 1e-12 * scale else z.imag)
+        if abs(z) <= 1e-7 * scale:  # a neutral mode: |lambda| ~ sqrt(rounding of w^2)
+            z = 0j
         shape = phi[:, i] / phi[np.argmax(np.abs(phi[:, i])), i]
         ws = float(w2[i])
         modes.append(Mode(
@@ -153,7 +163,7 @@ def modal_analysis(arm: Arm, q: ArrayLike) -> ModalAnalysis:
             frequency_hz=float(np.sqrt(ws) / (2 * np.pi)) if ws > 0 else 0.0,
             growth_rate=float(np.sqrt(-ws)) if ws < 0 else 0.0,
             eigenvalue=z,
-            damping_ratio=float(-z.real / abs(z)) if abs(z) > 0 else 0.0,
+            damping_ratio=float(-z.real / abs(z)) + 0.0 if abs(z) > 0 else 0.0,  # + 0.0: no -0
             damped_frequency_hz=float(abs(z.imag) / (2 * np.pi)),
             shape=shape,
             mac=float(mac[i, c]),

@@ -1,0 +1,220 @@
+"""Argument parsing and output shared by the analysis subcommands
+(``equilibria``, ``modes``, ``torques``, ``design-springs``)."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import functools
+import json
+import math
+import operator
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..arm import Arm
+from ..errors import ParameterError, StateError, TwoLinkWarning
+from ..loading import load_arm
+from ._common import add_arm_arguments, arm_overrides, resolve_source
+
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
+        ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+MOTION_HELP = (
+    "the motion: 'quintic:FROM:TO:DURATION' (rest-to-rest move, e.g. quintic:0,0:pi/2,0:2), "
+    "'sine:CENTRE:AMPLITUDE:FREQ_HZ:DURATION' (e.g. sine:pi/2,0:0.5,0.5:0.5:4), "
+    "'poses:LO:HI:N[,LO:HI:N...]' (a grid of poses to hold, one LO:HI:N per joint), or "
+    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz or .csv). Angles [rad]; 'pi' is allowed"
+)
+
+
+def report_warnings(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """Run ``handler`` and print the library's warnings as ``warning: ...`` lines on stderr."""
+
+    @functools.wraps(handler)
+    def wrapped(args: argparse.Namespace) -> int:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", TwoLinkWarning)
+            try:
+                return handler(args)
+            finally:
+                for w in caught:
+                    if issubclass(w.category, TwoLinkWarning):
+                        print(f"warning: {w.message}", file=sys.stderr)
+                    else:
+                        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+    return wrapped
+
+
+def number(text: str, what: str) -> float:
+    """A number or a small arithmetic expression with ``pi`` (``-pi/2``, ``3*pi/4``)."""
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as err:
+        raise ParameterError(f"{what}: {text!r} is not a number", name=what, value=text) from err
+
+    def ev(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == "pi":
+            return math.pi
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+            return _OPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
+            return _OPS[type(node.op)](ev(node.operand))
+        raise ParameterError(f"{what}: {text!r} is not a number (use digits, pi, + - * /)", name=what, value=text)
+
+    try:
+        value = ev(tree)
+    except ZeroDivisionError as err:
+        raise ParameterError(f"{what}: {text!r} divides by zero", name=what, value=text) from err
+    if not math.isfinite(value):
+        raise ParameterError(f"{what}: {text!r} is not finite", name=what, value=text)
+    return value
+
+
+def vector(text: str, what: str, nv: int | None = None) -> np.ndarray:
+    """``"a,b"`` -> array; with ``nv``, a single value is repeated and other lengths refused."""
+    parts = [p for p in text.split(",") if p.strip() != ""]
+    if not parts:
+        raise ParameterError(f"{what}: expected comma-separated numbers, got {text!r}", name=what, value=text)
+    values = np.array([number(p, what) for p in parts])
+    if nv is not None:
+        if values.size == 1:
+            values = np.full(nv, values[0])
+        elif values.size != nv:
+            raise StateError(f"{what}: expected {nv} values (one per joint), got {values.size} in {text!r}",
+                             name=what, expected=f"{nv} values", value=text)
+    return values
+
+
+def intervals(text: str, what: str, nv: int) -> list[tuple[float, float]]:
+    """``"LO:HI[,LO:HI...]"`` -> one (lo, hi) per joint (one interval is used for all)."""
+    items = [p for p in text.split(",") if p.strip() != ""]
+    out = []
+    for item in items:
+        lo, sep, hi = item.partition(":")
+        if not sep:
+            raise ParameterError(f"{what}: expected LO:HI, got {item!r}", name=what, value=text)
+        out.append((number(lo, what) if lo.strip() else -math.inf, number(hi, what) if hi.strip() else math.inf))
+    if len(out) == 1:
+        out = out * nv
+    if len(out) != nv:
+        raise StateError(f"{what}: expected one LO:HI per joint ({nv}), got {len(out)} in {text!r}",
+                         name=what, expected=f"{nv} intervals", value=text)
+    return out
+
+
+def parse_motion(spec: str, arm: Arm, samples: int | None = None):
+    """A :class:`~twolink_pin.analysis.motions.Motion` from a ``--motion`` spec (see :data:`MOTION_HELP`)."""
+    from ..analysis import motions
+
+    kind, _, rest = spec.partition(":")
+    nv = arm.nv
+    if kind == "quintic":
+        fields = rest.split(":")
+        if len(fields) != 3:
+            raise ParameterError(f"--motion {spec!r}: expected quintic:FROM:TO:DURATION", name="--motion", value=spec)
+        return motions.quintic(vector(fields[0], "--motion FROM", nv), vector(fields[1], "--motion TO", nv),
+                               number(fields[2], "--motion DURATION"), samples=samples or 401)
+    if kind in ("sine", "sinusoid"):
+        fields = rest.split(":")
+        if len(fields) != 4:
+            raise ParameterError(f"--motion {spec!r}: expected sine:CENTRE:AMPLITUDE:FREQ_HZ:DURATION",
+                                 name="--motion", value=spec)
+        return motions.sinusoid(vector(fields[0], "--motion CENTRE", nv), vector(fields[1], "--motion AMPLITUDE", nv),
+                                vector(fields[2], "--motion FREQ_HZ", nv), number(fields[3], "--motion DURATION"),
+                                samples=samples)
+    if kind == "poses":
+        items = [p for p in rest.split(",") if p.strip()]
+        box, counts = [], []
+        for item in items:
+            f = item.split(":")
+            if len(f) != 3:
+                raise ParameterError(f"--motion {spec!r}: expected poses:LO:HI:N per joint, got {item!r}",
+                                     name="--motion", value=spec)
+            box.append((number(f[0], "--motion LO"), number(f[1], "--motion HI")))
+            try:
+                counts.append(int(f[2]))
+            except ValueError as err:
+                raise ParameterError(f"--motion {spec!r}: N must be an integer, got {f[2]!r}", name="--motion",
+                                     value=spec) from err
+        if len(box) == 1:
+            box, counts = box * nv, counts * nv
+        if len(box) != nv:
+            raise StateError(f"--motion {spec!r}: the motion has {len(box)} joint(s) but the arm {arm.source} has "
+                             f"{nv} ({', '.join(arm.joint_names)})", name="--motion", value=spec)
+        return motions.pose_grid(box, counts)
+    if kind in ("file", "run"):
+        from ..trajectory import Trajectory
+
+        return motions.from_trajectory(Trajectory.load(rest, arm))
+    raise ParameterError(f"--motion {spec!r}: unknown kind {kind!r}; expected quintic, sine, poses or file",
+                         name="--motion", value=spec)
+
+
+def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
+    """SOURCE, the arm overrides, ``--json OUT`` and (optionally) ``--plot OUT.png``."""
+    parser.add_argument("source", metavar="SOURCE", help="a URDF path, 'erd:NAME', or 'paper[:READING]'")
+    add_arm_arguments(parser)
+    parser.add_argument("--json", metavar="OUT.json", default=None, help="also write the results as JSON")
+    if plot:
+        parser.add_argument("--plot", metavar="OUT.png", default=None, help="also draw a figure")
+
+
+def load(args: argparse.Namespace) -> Arm:
+    return load_arm(resolve_source(args.source), **arm_overrides(args))
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, complex):
+        return [x.real, x.imag]
+    return x
+
+
+def write_json(path: str | os.PathLike, data: dict) -> Path:
+    """Write ``data`` as JSON through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(_jsonable(data), f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def arm_header(arm: Arm) -> list[str]:
+    k = ", ".join(f"{x:g}" for x in arm.stiffness)
+    q0 = ", ".join(f"{x:.4g}" for x in arm.rest_angles)
+    return [f"source   {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+            f"springs  k = ({k}) N m/rad, rest angles q0 = ({q0}) rad; gravity {arm.gravity:g} m/s^2"]
+
+
+def fmt_vec(x: Any, spec: str = ".4g") -> str:
+    return "(" + ", ".join(format(float(v), spec) for v in np.atleast_1d(x)) + ")"
