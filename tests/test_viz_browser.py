@@ -110,3 +110,26 @@ def test_live_stream_shows_the_arm_in_a_browser():
         assert len(_pixels(during, rgb)) > 300, f"link colour {rgb} not drawn live"
         assert len(_pixels(after, rgb)) > 300
     assert np.linalg.norm(_centroid(_pixels(during, ORANGE)) - _centroid(_pixels(after, ORANGE))) > 15
+
+
+def test_page_colours_the_spring_coil_by_its_torque(tmp_path):
+    """The coil on joint1 turns red where the spring torque -k q1 peaks and is not red
+    where it is most negative (the tip sphere, also red, is drawn in both)."""
+    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(40.0, 0.0)})
+    run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
+    torque = -40.0 * run.q[:, 0]
+    page = tmp_path / "spring.html"
+    export_html(arm, run, page)
+    red = (217, 26, 26)  # POSITIVE_COIL
+    counts = []
+    with Browser() as browser:
+        browser.open(page.as_uri())
+        browser.wait_for("window.twolink && document.body.dataset.ready === '1'")
+        pane = browser.evaluate(
+            "(() => { const r = document.getElementById('scene-pane').getBoundingClientRect();"
+            " return {x: r.x, y: r.y, width: r.width, height: r.height}; })()")
+        for k in (int(np.argmax(torque)), int(np.argmin(torque))):
+            browser.evaluate(f"window.twolink.seek({run.t[k]}); window.twolink.drawn()")
+            counts.append(len(_pixels(browser.screenshot(clip=pane), red, tol=40.0)))
+    assert torque.max() > 0 > torque.min()
+    assert counts[0] > counts[1] + 200, counts

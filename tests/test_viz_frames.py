@@ -7,12 +7,13 @@ from __future__ import annotations
 import base64
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import umsgpack
-from twolink_pin.viz import TrajectoryMismatchError, VizError, export_html
+from twolink_pin.viz import TrajectoryMismatchError, VizError, VizWarning, export_html
 from twolink_pin.viz.animation import frame_times, make_frames
 from twolink_pin.viz.scene import ArmScene
 
@@ -155,3 +156,14 @@ def test_export_is_atomic_and_reports_its_size(paper_arm, short_run, tmp_path):
         export_html(paper_arm, short_run, tmp_path / "missing" / "page.html")
     with pytest.raises(VizError, match=r"fps must be in \(0, 1000\]"):
         export_html(paper_arm, short_run, out, fps=0.0)
+
+
+def test_too_low_a_frame_rate_for_fast_joints_is_warned(paper_arm, short_run):
+    """Beyond 1.5 rad between frames the browser's slerp may turn the wrong way: warn."""
+    scene = ArmScene(paper_arm)
+    assert float(np.max(np.abs(short_run.v))) / 2.0 > 1.5  # [rad] per frame at 2 fps
+    with pytest.warns(VizWarning, match=r"joint joint\d turns up to .* rad between frames at 2 fps"):
+        make_frames(scene, short_run, fps=2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_frames(scene, short_run, fps=60.0)

@@ -10,6 +10,7 @@ from .errors import (
     TrajectoryMismatchError,
     ViewerServerError,
     VizError,
+    VizWarning,
 )
 from .html import export_html
 from .live import LiveViewer, play
@@ -20,6 +21,7 @@ __all__ = [
     "TrajectoryMismatchError",
     "ViewerServerError",
     "VizError",
+    "VizWarning",
     "export_html",
     "play",
 ]

@@ -16,6 +16,7 @@ browser interpolates (slerp of a rotation about a fixed axis is linear in the an
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,13 +25,14 @@ from numpy.typing import NDArray
 
 from twolink_pin.trajectory import Trajectory
 
-from .errors import VizError
+from .errors import VizError, VizWarning
 from .scene import ArmScene, Command, coil_colour
 
 FloatArray = NDArray[np.float64]
 
 DEFAULT_FPS = 60.0  # [frames/s]: the browser's own refresh rate, so no frame is invented
 MAX_FPS = 1000.0
+MAX_STEP = 1.5  # [rad] largest joint step between frames without a warning (slerp goes wrong beyond pi)
 FLOAT32_EXT = 0x17  # meshcat's msgpack extension code for a Float32Array
 
 
@@ -133,6 +135,14 @@ def make_frames(scene: ArmScene, trajectory: Trajectory, fps: float = DEFAULT_FP
     if times is None:
         times = frame_times(float(t[0]), float(t[-1]), fps)
     q = hermite(t, trajectory.q, trajectory.v, times)
+    if len(q) > 1:
+        step = np.max(np.abs(np.diff(q, axis=0)), axis=0)
+        worst = int(np.argmax(step))
+        if step[worst] > MAX_STEP:
+            warnings.warn(
+                f"joint {scene.arm.joint_names[worst]} turns up to {step[worst]:.3g} rad between frames at "
+                f"{fps:g} fps; the browser interpolates the shorter way round beyond pi rad, so raise fps "
+                f"(to about {fps * step[worst] / MAX_STEP:.0f})", VizWarning, stacklevel=2)
     torque = scene.spring_torques(q)
     return Frames(
         times=np.asarray(times, dtype=float),

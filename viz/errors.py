@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from twolink_pin.errors import TwoLinkError
+from twolink_pin.errors import TwoLinkError, TwoLinkWarning
 
 
 class VizError(TwoLinkError):
@@ -37,3 +37,7 @@ class ViewerServerError(VizError, RuntimeError):
 
 class BrowserTimeoutError(ViewerServerError):
     """No browser connected to the server within the timeout."""
+
+
+class VizWarning(TwoLinkWarning):
+    """The view is drawn but may mislead (e.g. a joint turns too far between frames)."""

@@ -231,7 +231,7 @@ class ArmScene:
         arm = self.arm
         model = arm.model
         out: dict[int, str] = {}
-        geometry = coil_geometry(radius=0.045 * self.reach, length=0.06 * self.reach)
+        geometry = coil_geometry(radius=0.06 * self.reach, length=0.08 * self.reach)
         for i, k in enumerate(arm.stiffness):
             if k <= 0.0:
                 continue
