@@ -19,6 +19,15 @@ def random_states(nv: int, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarra
     return rng.uniform(-1.5, 1.5, (n, nv)), rng.uniform(-2.0, 2.0, (n, nv)), rng.uniform(-3.0, 3.0, (n, nv))
 
 
+def full_mass_matrix(mujoco, model, data, out: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """MuJoCo's dense mass matrix after ``mj_forward`` (MuJoCo >= 3.3 takes ``data``, older ``data.qM``)."""
+    try:
+        mujoco.mj_fullM(model, data, out)
+    except TypeError:  # pragma: no cover - older MuJoCo
+        mujoco.mj_fullM(model, out, data.qM)
+    return out
+
+
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 
@@ -40,7 +49,7 @@ def dynamics_agreement(arm: Arm, mj_model, n: int = 8) -> dict[str, float | bool
         a_pin = arm.forward_dynamics(q, v)
         m_pin = arm.mass_matrix(q)
         out["forward_dynamics"] = max(out["forward_dynamics"], _rel(np.array(data.qacc), a_pin))
-        mujoco.mj_fullM(mj_model, data, mass)
+        full_mass_matrix(mujoco, mj_model, data, mass)
         out["mass_matrix"] = max(out["mass_matrix"], _rel(mass, m_pin))
         data.qacc[:] = acc
         mujoco.mj_inverse(mj_model, data)

@@ -48,6 +48,15 @@ def test_backends_match_the_closed_form_module_and_pinocchio_per_state(spring_ar
     assert np.max(np.abs(parallel - reference)) < 1e-12 * scale
 
 
+def test_closed_form_backend_follows_a_changed_gravity(spring_arm):
+    arm = spring_arm.replace(gravity=3.7)
+    q, v = _states(50, seed=8)
+    fused = ClosedFormBackend(arm).acceleration(q, v)
+    parallel = PinocchioBackend(arm, threads=1).acceleration(q, v)
+    assert np.max(np.abs(fused - parallel)) < 1e-12 * np.max(np.abs(parallel))
+    assert np.max(np.abs(fused - ClosedFormBackend(spring_arm).acceleration(q, v))) > 1.0
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_every_motion_matches_simulate_with_springs_rest_angles_and_damping(spring_arm, backend):
     q0, v0 = _states(4, seed=2)
@@ -103,6 +112,22 @@ def test_chunked_and_unchunked_runs_are_identical(spring_arm, backend):
     np.testing.assert_array_equal(parts.v, whole.v)
     np.testing.assert_array_equal(parts.dissipated, whole.dissipated)
     np.testing.assert_array_equal(parts.energy.total, whole.energy.total)
+
+
+def test_closed_form_chunks_on_threads_give_the_same_result_and_an_observer_stays_on_the_caller(spring_arm):
+    import threading
+
+    q0, v0 = _states(1100, seed=9)
+    one = simulate_batch(spring_arm, q0, v0, 0.01, dt=1e-3, backend="closed-form", threads=1)
+    two = simulate_batch(spring_arm, q0, v0, 0.01, dt=1e-3, backend="closed-form", threads=2)
+    assert one.threads == 1 and two.threads == 2 and two.chunk_size == 550
+    np.testing.assert_array_equal(one.q, two.q)
+    np.testing.assert_array_equal(one.energy.total, two.energy.total)
+    callers = set()
+    watched = simulate_batch(spring_arm, q0, v0, 0.01, dt=1e-3, backend="closed-form", threads=2,
+                             observe=lambda t, q, v, sl: callers.add(threading.current_thread()))
+    assert callers == {threading.current_thread()} and watched.threads == 1
+    np.testing.assert_array_equal(watched.q, one.q)
 
 
 def test_observer_sees_every_step_of_every_chunk_with_its_rows(spring_arm):

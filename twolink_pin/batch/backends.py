@@ -35,6 +35,10 @@ BACKENDS = ("auto", "closed-form", "pinocchio")
 #: that, waking a thread costs more than the ABA calls it takes over.
 MIN_ROWS_PER_THREAD = 64
 
+#: The closed form runs chunks of at least this many motions on each Python thread:
+#: smaller ones spend their time in NumPy's per-call overhead, which holds the GIL.
+CLOSED_FORM_MIN_ROWS_PER_THREAD = 512
+
 
 def default_threads() -> int:
     """Cores this process may run on (``os.sched_getaffinity`` where available)."""
@@ -48,13 +52,14 @@ class ClosedFormBackend:
     """Accelerations of the planar two-link arm from its closed form, vectorised.
 
     Requires an arm built from :class:`~twolink_pin.parameters.TwoLinkParameters`
-    (``arm.parameters`` is not ``None``).  ``threads`` is not used: the evaluation is
-    NumPy on one core.
+    (``arm.parameters`` is not ``None``).  One evaluation is NumPy on the calling
+    thread; ``chunk_threads`` says on how many threads the integrator may run separate
+    chunks (``threads``, default the cores).
     """
 
     name = "closed-form"
 
-    def __init__(self, arm: Arm) -> None:
+    def __init__(self, arm: Arm, threads: int | None = None) -> None:
         p = arm.parameters
         if p is None:
             raise StateError(
@@ -66,6 +71,8 @@ class ClosedFormBackend:
             raise StateError(f"backend 'closed-form' needs 2 joints, {arm.source} has {arm.nv}", name="backend")
         self.arm = arm
         self.nv = 2
+        self.threads = default_threads() if threads is None else int(threads)
+        self.chunk_threads = self.threads
         self.params = p.replace(g=arm.gravity) if p.g != arm.gravity else p
         p = self.params
         self._m11_0 = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2
@@ -131,6 +138,7 @@ class PinocchioBackend:
         self.arm = arm
         self.nv = arm.nv
         self.threads = default_threads() if threads is None else int(threads)
+        self.chunk_threads = 1  # abaInParallel is parallel already; energies share one data
         self._model = arm.model
         self._data = arm.model.createData()
         self._pool = pin.ModelPool(arm.model, self.threads)
@@ -178,5 +186,5 @@ def make_backend(arm: Arm, backend: str, threads: int | None) -> ClosedFormBacke
     if backend == "auto":
         backend = "closed-form" if arm.parameters is not None else "pinocchio"
     if backend == "closed-form":
-        return ClosedFormBackend(arm)
+        return ClosedFormBackend(arm, threads)
     return PinocchioBackend(arm, threads)

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-#: Working memory aimed at for one chunk [bytes].
-DEFAULT_CHUNK_BYTES = 32 * 2**20
+#: Working memory aimed at for one chunk [bytes]: small enough for the arrays of a step to
+#: stay in the CPU's caches (4096 two-link motions; larger chunks measured up to 2x slower
+#: per motion-step with the NumPy closed form), large enough that NumPy's per-call
+#: overhead is spread over many motions.
+DEFAULT_CHUNK_BYTES = 2 * 2**20
 
 #: float64 working values per motion and joint (RK4 stages and backend temporaries).
 WORK_ARRAYS_PER_JOINT = 32

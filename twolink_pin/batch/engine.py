@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -12,7 +13,7 @@ from numpy.typing import ArrayLike
 from ..arm import Arm
 from ..energy import Energy
 from ..errors import StateError
-from .backends import make_backend
+from .backends import CLOSED_FORM_MIN_ROWS_PER_THREAD, make_backend
 from .chunking import chunk_rows, chunks
 from .integrators import INTEGRATORS
 from .result import BatchTrajectory
@@ -135,8 +136,11 @@ def simulate_batch(
             (order 1), ``"semi-implicit-euler"`` (symplectic, order 1).
         samples: Number S >= 2 of evenly spaced sample times from 0 to t_final
             inclusive; ``S - 1`` must divide ``N`` so each sample falls on a step.
-        threads: Threads of the Pinocchio backend (default: the cores this process may
-            use).  The closed form runs on the calling thread and ignores it.
+        threads: Threads (default: the cores this process may use).  Pinocchio: the
+            OpenMP threads of ``abaInParallel`` in every evaluation.  Closed form: without
+            an observer, the batch is split into at least ``threads`` chunks integrated
+            on as many Python threads (NumPy releases the GIL inside its loops); with an
+            observer, or below 512 motions a thread, one thread.
         backend: ``"closed-form"`` (the planar two-link arm only, NumPy),
             ``"pinocchio"`` (any arm, ``pin.abaInParallel``) or ``"auto"`` (the closed
             form when ``arm.parameters`` is not ``None``, else Pinocchio).  The two
@@ -149,9 +153,11 @@ def simulate_batch(
             ``batch_slice`` the ``slice`` of rows of the whole batch (of ``q0``) that the
             chunk holds, so row ``i`` of ``q`` is motion ``batch_slice.start + i``.  Chunks
             run one after the other, each from t = 0 to t_final, in order of their rows;
-            the calls come from the calling thread.  Its return value is ignored.
+            the calls come from the calling thread (an observer turns the closed form's
+            chunk threads off).  Its return value is ignored.
         chunk_size: Motions integrated together (default: as many as fit in about
-            32 MiB of working arrays, see :func:`~twolink_pin.batch.chunking.chunk_rows`).
+            2 MiB of working arrays, 4096 for two joints: see
+            :func:`~twolink_pin.batch.chunking.chunk_rows`).
             Results do not depend on it.
         progress: Show a tqdm progress bar on stderr: ``None`` (default) when stderr is a
             terminal, ``True`` always, ``False`` never.
@@ -217,29 +223,47 @@ def simulate_batch(
     step = integrator.step
     bar = _progress(progress, b_total * steps, f"{engine.name} {method}")
     every = max(1, steps // 200)
-    try:
+
+    def run_chunk(sl: slice) -> None:
         with np.errstate(all="ignore"):  # a motion that blows up is reported in `finite`
+            q = np.array(q_all[sl], dtype=float, order="C")
+            v = np.array(v_all[sl], dtype=float, order="C")
+            w = np.zeros(q.shape[0]) if engine.has_damping else None
+            record(0, sl, q, v, w)
+            for k in range(1, steps + 1):
+                q, v, w = step(rates, q, v, w, h)
+                if observe is not None:
+                    qv, vv = q.view(), v.view()
+                    qv.flags.writeable = False
+                    vv.flags.writeable = False
+                    observe(t_final * k / steps, qv, vv, sl)
+                if k % stride == 0:
+                    record(k // stride, sl, q, v, w)
+                if bar is not None and k % every == 0:
+                    bar.update(every * q.shape[0])
+            if bar is not None:
+                bar.update((steps % every) * q.shape[0])
+
+    workers = 1
+    if observe is None and engine.chunk_threads > 1:  # closed form: chunks on threads
+        workers = min(engine.chunk_threads, b_total // CLOSED_FORM_MIN_ROWS_PER_THREAD)
+        if workers > 1:
+            rows = min(rows, -(-b_total // workers))
+            workers = min(workers, -(-b_total // rows))
+    try:
+        if workers > 1:
+            with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="twolink-batch") as pool:
+                for future in [pool.submit(run_chunk, sl) for sl in chunks(b_total, rows)]:
+                    future.result()
+        else:
             for sl in chunks(b_total, rows):
-                q = np.array(q_all[sl], dtype=float, order="C")
-                v = np.array(v_all[sl], dtype=float, order="C")
-                w = np.zeros(q.shape[0]) if engine.has_damping else None
-                record(0, sl, q, v, w)
-                for k in range(1, steps + 1):
-                    q, v, w = step(rates, q, v, w, h)
-                    if observe is not None:
-                        qv, vv = q.view(), v.view()
-                        qv.flags.writeable = False
-                        vv.flags.writeable = False
-                        observe(t_final * k / steps, qv, vv, sl)
-                    if k % stride == 0:
-                        record(k // stride, sl, q, v, w)
-                    if bar is not None and k % every == 0:
-                        bar.update(every * q.shape[0])
+                run_chunk(sl)
     finally:
         if bar is not None:
             bar.close()
     return BatchTrajectory(
         t=t, q=q_out, v=v_out, energy=Energy(*energy_out), dissipated=dissipated, finite=finite,
         joint_names=arm.joint_names, method=method, order=integrator.order, dt=h, steps=steps,
-        backend=engine.name, threads=getattr(engine, "threads", 1), chunk_size=rows, source=arm.source,
+        backend=engine.name, threads=max(1, workers) if engine.chunk_threads > 1 else engine.threads,
+        chunk_size=rows, source=arm.source,
     )
