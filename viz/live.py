@@ -302,7 +302,7 @@ def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, spee
     t_start, t_end = float(t[0]), float(t[-1])
     scale = scene.torque_scale(q)
     text_width = 0.5 * scene.reach
-    viewer.send(set_transform(TIME_PATH, _translation(-1.1 * scene.reach, -0.1, 0.95 * scene.reach)))
+    viewer.send(set_transform(TIME_PATH, scene.label_placement()))
     period = 1.0 / 60.0  # [s] of wall time between frames at most
     while True:
         trail: deque[tuple[float, np.ndarray]] = deque()
@@ -334,8 +334,3 @@ def _stream(viewer: LiveViewer, scene: ArmScene, trajectory: Trajectory, *, spee
         if not loop:
             return shown, time.monotonic() - wall0
 
-
-def _translation(x: float, y: float, z: float) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, 3] = (x, y, z)
-    return out

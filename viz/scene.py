@@ -80,18 +80,29 @@ def _material(rgba: Sequence[float]) -> mg.MeshPhongMaterial:
     return mg.MeshPhongMaterial(color=_hex(rgba), opacity=opacity, transparent=opacity < 1.0)
 
 
+class _MeshFile(mg.Geometry):
+    """A mesh file's bytes or text for the browser's loaders (meshcat's current
+    ``_meshfile_geometry`` form; its Python classes still emit the deprecated one)."""
+
+    def __init__(self, contents: object, mesh_format: str) -> None:
+        super().__init__()
+        self.contents = contents
+        self.mesh_format = mesh_format
+
+    def lower(self, object_data: object) -> dict:
+        return {"type": "_meshfile_geometry", "uuid": self.uuid, "format": self.mesh_format, "data": self.contents}
+
+
 def _mesh_geometry(path: str) -> mg.Geometry:
     suffix = Path(path).suffix.lower()
+    loaders = {".stl": mg.StlMeshGeometry, ".dae": mg.DaeMeshGeometry, ".obj": mg.ObjMeshGeometry}
+    if suffix not in loaders:
+        raise VizError(f"visual mesh {path}: unsupported format {suffix!r}; expected .stl, .dae or .obj")
     try:
-        if suffix == ".stl":
-            return mg.StlMeshGeometry.from_file(path)
-        if suffix == ".dae":
-            return mg.DaeMeshGeometry.from_file(path)
-        if suffix == ".obj":
-            return mg.ObjMeshGeometry.from_file(path)
-    except OSError as err:
+        base = loaders[suffix].from_file(path)
+    except (OSError, UnicodeDecodeError) as err:
         raise VizError(f"cannot read the visual mesh {path}: {err}") from err
-    raise VizError(f"visual mesh {path}: unsupported format {suffix!r}; expected .stl, .dae or .obj")
+    return _MeshFile(base.contents, base.mesh_format)
 
 
 _Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])  # three.js cylinders lie along y
@@ -283,6 +294,17 @@ class ArmScene:
             set_property("/Grid", "visible", False),
         ]
 
+    def label_placement(self) -> FloatArray:
+        """4x4 world placement of a text label at the top left of the view, facing the camera."""
+        n = self.view_direction()
+        right = np.cross([0.0, 0.0, 1.0], n)
+        right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        up = np.cross(n, right)
+        out = np.eye(4)
+        out[:3, :3] = np.column_stack([right, up, n])
+        out[:3, 3] = self.reach * (-1.1 * right + 0.95 * up + 0.1 * n)
+        return out
+
     # ------------------------------------------------------------------ motion
     def check_trajectory(self, joint_names: Sequence[str], nv: int) -> None:
         """Refuse a trajectory whose joints are not this arm's (names, order and count)."""
@@ -335,10 +357,9 @@ def trail_object(points: ArrayLike, colour: int = TRAIL_COLOUR) -> mg.Line:
 
 
 def text_object(text: str, width: float) -> dict:
-    """A lowered meshcat object: ``text`` drawn on a square plane ``width`` [m] wide,
-    facing world -y (the viewer's side).  Returned as the ``object`` of a set_object."""
+    """A lowered meshcat object: ``text`` drawn on a square plane ``width`` [m] wide in
+    its local x-y plane, facing +z.  Returned as the ``object`` of a set_object."""
     uid = [f"{abs(hash((text, width, i))) & 0xFFFFFFFF:08x}-0000-4000-8000-000000000000" for i in range(4)]
-    rotate = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])  # plane xy -> world xz
     return {
         "metadata": {"version": 4.5, "type": "Object"},
         "geometries": [{"uuid": uid[0], "type": "PlaneGeometry", "width": width, "height": width}],
@@ -346,7 +367,7 @@ def text_object(text: str, width: float) -> dict:
         "materials": [{"uuid": uid[2], "type": "MeshBasicMaterial", "map": uid[1], "transparent": True,
                        "side": 2, "color": 0xFFFFFF}],
         "object": {"uuid": uid[3], "type": "Mesh", "geometry": uid[0], "material": uid[2],
-                   "matrix": [float(x) for x in rotate.T.flatten()]},
+                   "matrix": [float(x) for x in np.eye(4).flatten()]},
     }
 
 
