@@ -167,3 +167,26 @@ def test_too_low_a_frame_rate_for_fast_joints_is_warned(paper_arm, short_run):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         make_frames(scene, short_run, fps=60.0)
+
+
+def test_any_serial_arm_exports_one_track_per_joint(tmp_path):
+    """erd:ur5 (6 joints, DAE meshes): a quaternion track per joint whose rotations are
+    the arm's own joint placements, and six series in the angle and velocity plots."""
+    arm = load_arm("erd:ur5")
+    run = simulate(arm, np.full(6, 0.3), np.zeros(6), 0.2, samples=21)
+    page = tmp_path / "ur5.html"
+    export_html(arm, run, page, fps=100.0)
+    commands, data = _page_commands(page)
+    anim = next(c for c in commands if c["type"] == "set_animation")
+    assert len(anim["animations"]) == 6
+    assert [len(p["series"]) for p in data["plots"]] == [6, 6, 3]
+    # Compose the page's nested joint nodes and compare with Pinocchio's oMi (frame_placements).
+    static = _static(commands)
+    k = 20
+    world = np.eye(4)
+    for clip in anim["animations"]:
+        local = static[clip["path"]].copy()
+        local[:3, :3] = _rotation(_f32(clip["clip"]["tracks"][0]["values"]).reshape(-1, 4)[k])
+        world = world @ local
+        joint = clip["path"].rsplit("/", 1)[1]
+        np.testing.assert_allclose(world, arm.frame_placements(run.q[k])[joint], atol=2e-6)
