@@ -52,6 +52,7 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
     with Browser() as browser:
         browser.open(paper_page.as_uri() + "#t=0.5")
         browser.wait_for("window.twolink && document.body.dataset.ready === '1'")
+        opened_at = browser.evaluate("window.twolink.drawn()")  # the #t=0.5 fragment seeks, paused
         pane = browser.evaluate(
             "(() => { const r = document.getElementById('scene-pane').getBoundingClientRect();"
             " return {x: r.x, y: r.y, width: r.width, height: r.height}; })()")
@@ -69,6 +70,7 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
         requests = list(browser.requests)
         errors = [c for c in browser.console if c.startswith("exception")]
     assert not errors, errors
+    assert opened_at == pytest.approx(0.5, abs=1e-3)
     assert readouts == ["t = 0.50 s", "t = 2.00 s"]
     assert cursors[1] > cursors[0]  # the plot cursor follows the animation time
     assert 0.9 < playing_at < 2.9  # the play button runs the animation on the browser's clock

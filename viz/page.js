@@ -2,7 +2,8 @@
 // before this script) draws the arm and replays its animation; this script loads the
 // scene from the embedded data, draws the plots as SVG, keeps a cursor on them at the
 // animation's time, reveals the tip trail up to that time, and seeks on request
-// (URL fragment "#t=SECONDS", a click on a plot, or window.twolink.seek(t)).
+// (URL fragment "#t=SECONDS", the slider, a click on a plot, or window.twolink.seek(t));
+// the button or the space bar plays and pauses.
 // It makes no network request.
 (function () {
   "use strict";
@@ -91,6 +92,9 @@
   button.addEventListener("click", function () {
     if (animator.playing) { animator.pause(); }
     else { if (now() >= duration - 1e-9) seek(0); animator.play(); }
+  });
+  document.addEventListener("keydown", function (evt) {  // space: play/pause
+    if (evt.key === " " && evt.target === document.body) { evt.preventDefault(); button.click(); }
   });
   function update() {
     button.textContent = animator.playing ? "pause" : "play";
