@@ -6,8 +6,9 @@ Measures, for the flip-time map of the paper's arm over (q1, q2):
   one thread, with the same step observer the study uses (flip times) -- the baseline;
 * ``sweep_1``: :func:`twolink_pin.sweep.run_study` on a local cluster of one worker
   (the same single core), into a fresh Zarr store;
-* ``sweep_2``: the same on two workers.
+* ``sweep_2``: the same on two workers,
 
+alternated ``--repeat`` times, keeping the best time of each (the machine is shared);
 and reports motion-steps per second for each, the overhead ratio of Dask + storage
 (``direct rate / sweep_1 rate - 1``, counted both on the compute part and end to end
 with the cluster's start and stop), and the 1 -> 2 worker speed-up.  The two-worker
@@ -47,7 +48,9 @@ def _load() -> float:
 
 
 def measure(n: int, t_final: float, dt: float, inertia: str, chunk: int, springs: tuple[float, float] | None,
-            workers: tuple[int, ...], png: Path | None, keep_store: Path | None) -> dict:
+            workers: tuple[int, ...], png: Path | None, keep_store: Path | None, repeat: int = 1) -> dict:
+    """Time direct / sweep runs ``repeat`` times, alternating, and keep the best of each
+    (the machine is shared: the minimum is the least disturbed run)."""
     params = TwoLinkParameters.paper(inertia)  # type: ignore[arg-type]
     arm = load_arm(params, springs=None if springs is None else [Spring(springs[0]), Spring(springs[1])])
     axes = [f"q1={Q1_RANGE[0]!r}:{Q1_RANGE[1]!r}:{n}", f"q2={Q2_RANGE[0]!r}:{Q2_RANGE[1]!r}:{n}"]
@@ -56,39 +59,39 @@ def measure(n: int, t_final: float, dt: float, inertia: str, chunk: int, springs
     out: dict = {
         "grid": [n, n], "t_final_s": t_final, "dt_s": dt, "steps": study.steps, "inertia": inertia,
         "springs_N_m_per_rad": springs, "chunk_points": int(np.prod(study.chunk)), "chunks": study.n_chunks,
-        "motion_steps": motion_steps, "cpu_count": os.cpu_count(), "load_before": _load(),
+        "motion_steps": motion_steps, "repeat": repeat, "cpu_count": os.cpu_count(), "load_before": _load(),
     }
-
     values = study.space.values(tuple(slice(0, m) for m in study.shape))
     q0, v0 = study.initial_states(values, study.space.size)
-    observer = StepObserver(q0, v0, peaks=False)
-    start = time.perf_counter()
-    simulate_batch(arm, q0, v0, t_final, dt=dt, threads=1, observe=observer, progress=False)
-    direct = time.perf_counter() - start
-    out["direct"] = {"seconds": direct, "motion_steps_per_s": motion_steps / direct}
-
+    times: dict[str, list[float]] = {"direct": []}
     folder = Path(tempfile.mkdtemp(prefix="sweep-bench-"))
     try:
-        for w in workers:
-            path = folder / f"w{w}.zarr"
+        for rep in range(repeat):
+            observer = StepObserver(q0, v0, peaks=False)
             start = time.perf_counter()
-            report = run_study(study, path, workers=w)
-            wall = time.perf_counter() - start
-            stored = SweepStore.open(path).read("flip_time").reshape(-1, 2)
-            same = bool(np.array_equal(stored, observer.flip_time, equal_nan=True))
-            out[f"sweep_{w}"] = {
-                "seconds_compute": report.seconds, "seconds_end_to_end": wall,
-                "motion_steps_per_s": report.motion_steps_per_second, "workers": report.workers,
-                "equal_to_direct": same,
-            }
+            simulate_batch(arm, q0, v0, t_final, dt=dt, threads=1, observe=observer, progress=False)
+            times["direct"].append(time.perf_counter() - start)
+            for w in workers:
+                path = folder / f"w{w}.zarr"
+                if path.exists():
+                    shutil.rmtree(path)
+                start = time.perf_counter()
+                report = run_study(study, path, workers=w)
+                wall = time.perf_counter() - start
+                times.setdefault(f"sweep_{w}", []).append(report.seconds)
+                times.setdefault(f"sweep_{w}_end_to_end", []).append(wall)
+                stored = SweepStore.open(path).read("flip_time").reshape(-1, 2)
+                out[f"sweep_{w}_equal_to_direct"] = bool(np.array_equal(stored, observer.flip_time, equal_nan=True))
+        out["seconds"] = {k: v for k, v in times.items()}
+        best = {k: min(v) for k, v in times.items()}
+        out["best_seconds"] = best
+        out["motion_steps_per_s"] = {k: motion_steps / v for k, v in best.items()}
         if 1 in workers:
-            s1 = out["sweep_1"]
-            out["overhead_compute"] = direct and s1["seconds_compute"] / direct - 1.0
-            out["overhead_end_to_end"] = s1["seconds_end_to_end"] / direct - 1.0
+            out["overhead_compute"] = best["sweep_1"] / best["direct"] - 1.0
+            out["overhead_end_to_end"] = best["sweep_1_end_to_end"] / best["direct"] - 1.0
         if 1 in workers and 2 in workers:
-            out["speedup_1_to_2_workers"] = out["sweep_1"]["seconds_compute"] / out["sweep_2"]["seconds_compute"]
-            out["speedup_1_to_2_workers_end_to_end"] = (out["sweep_1"]["seconds_end_to_end"]
-                                                        / out["sweep_2"]["seconds_end_to_end"])
+            out["speedup_1_to_2_workers"] = best["sweep_1"] / best["sweep_2"]
+            out["speedup_1_to_2_workers_end_to_end"] = best["sweep_1_end_to_end"] / best["sweep_2_end_to_end"]
         last = folder / f"w{workers[-1]}.zarr"
         if png is not None:
             title = (f"first flip of either link, paper arm (I = {inertia}), "
@@ -139,11 +142,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--png", type=Path, default=None, help="write the map of the last run here")
     parser.add_argument("--store", type=Path, default=None, help="keep the last run's store here")
     parser.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON here")
+    parser.add_argument("--repeat", type=int, default=1, help="alternate the runs this many times, keep the best")
     parser.add_argument("--dt-check", type=int, default=48, metavar="N",
                         help="also compare first flip times at dt and dt/4 on an N x N grid (0: skip; default 48)")
     args = parser.parse_args(argv)
     result = measure(args.n, args.t_final, args.dt, args.inertia, args.chunk,
-                     tuple(args.springs) if args.springs else None, tuple(args.workers), args.png, args.store)
+                     tuple(args.springs) if args.springs else None, tuple(args.workers), args.png, args.store,
+                     args.repeat)
     if args.dt_check:
         result["dt_check"] = dt_check(args.dt_check, args.t_final, args.dt, args.inertia)
     text = json.dumps(result, indent=2)
