@@ -7,7 +7,9 @@ targets as ratios measured in the same run, profiles any missed target, and writ
 
 from __future__ import annotations
 
+import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +52,7 @@ def _aba_bound(sections: dict[str, Any], mujoco_rate: float | None) -> float | N
 
 def _why(ratio: float | None, goal: float, profile: list[dict[str, Any]], context: str) -> str:
     if ratio is None:
-        return "not measured (engines disagreed or a section failed)."
+        return "not measured (its section was not run, or the engines disagreed)."
     top = "; ".join(f"{p['function']} {100 * p['own_fraction']:.0f}% ({p['calls']} calls)" for p in profile[:4])
     return (f"missed: {ratio:.2g}x where {goal:g}x was the goal ({goal / ratio:.2g}x short). {context} "
             f"Profile (own time): {top}.")
@@ -63,8 +65,9 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     threads_rows = sections.get("threads", {}).get("rows", [])
     one_thread = next((r for r in threads_rows if r["B"] == 2000 and r["threads"] == 1), None)
     for engine, goal, context in (
-        ("closed-form", 10.0, "The closed form runs NumPy on one core: each RK4 step is ~4 x 30 array "
-                              "operations, so at small B it pays NumPy's per-call overhead."),
+        ("closed-form", 10.0, "The closed form is NumPy: an RK4 step is 4 evaluations of ~30 array "
+                              "operations over a chunk (4 of them trigonometric), on up to 'threads' Python "
+                              "threads of separate chunks, whose per-call overhead holds the GIL."),
         ("pinocchio", 3.0, "Each RK4 stage is one abaInParallel call (inside backends.py acceleration, "
                            "whose own time includes it: cProfile does not see into Boost.Python) plus NumPy "
                            "for the spring and damping torques and the stage sums; with OpenMP threads on a "
@@ -83,7 +86,9 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
                 entry["bound_from_aba"] = bound
                 context += (f" Four batched ABA calls per RK4 step at section 1's per-state cost would allow at "
                             f"most {bound:.2g}x over MuJoCo's 1-thread rollout, before any NumPy work.")
-        if entry["met"] is False or ratio is None:
+        if ratio is None:
+            entry["why"] = _why(None, goal, [], context)
+        elif not entry["met"]:
             entry["profile"] = throughput.profile_batch(engine)
             if entry.get("ratio_one_thread"):
                 context += f" On 1 thread (section 4) the ratio was {entry['ratio_one_thread']:.2g}x."
@@ -93,7 +98,7 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     speedup = (wp or {}).get("at_target", {}).get("speedup") if wp else None
     entry = {"name": "one paper motion at 1e-8 final-state error vs MuJoCo's Python mj_step loop",
              "goal": 2.0, "ratio": speedup, "met": None if speedup is None else speedup >= 2.0}
-    if entry["met"] is not True:
+    if entry["met"] is False or speedup is None:
         entry["why"] = _why(speedup, 2.0, (wp or {}).get("profile", []),
                             "SciPy's adaptive solvers step in Python (several NumPy calls per stage and a "
                             "Python right-hand side per evaluation), while MuJoCo's RK4 step is compiled; "
@@ -114,9 +119,16 @@ def check_output_path(out: Path) -> Path:
     return out
 
 
-def run_suite(*, quick: bool, out: Path, make_plots: bool = True,
-              sections: tuple[str, ...] = SECTIONS) -> dict[str, Any]:
-    """Run the benchmarks, write the files, return the results (as written to the JSON)."""
+def _stderr(message: str) -> None:
+    print(f"twolink bench: {message}", file=sys.stderr, flush=True)
+
+
+def run_suite(*, quick: bool, out: Path, make_plots: bool = True, sections: tuple[str, ...] = SECTIONS,
+              log: Callable[[str], None] = _stderr) -> dict[str, Any]:
+    """Run the benchmarks, write the files, return the results (as written to the JSON).
+
+    ``log`` receives one line as each section starts (default: stderr).
+    """
     out = check_output_path(out)
     unknown = set(sections) - set(SECTIONS)
     if unknown:
@@ -126,17 +138,19 @@ def run_suite(*, quick: bool, out: Path, make_plots: bool = True,
     results: dict[str, Any] = {"schema": SCHEMA, "quick": quick, "machine": machine(), "note": NOISE_NOTE}
     done: dict[str, Any] = {}
     budget = 0.02 if quick else 0.2
-    if "per_call" in sections:
-        done["per_call"] = per_call.run(ARMS_QUICK if quick else ARMS_FULL, budget=budget)
-    if "work_precision" in sections:
-        done["work_precision"] = work_precision.run(quick=quick)
-    if "throughput" in sections:
-        done["throughput"] = throughput.run_throughput(quick=quick)
-    if "threads" in sections:
-        done["threads"] = throughput.run_threads(quick=quick)
-    if "memory" in sections:
-        done["memory"] = throughput.run_memory(quick=quick)
+    runners = {
+        "per_call": lambda: per_call.run(ARMS_QUICK if quick else ARMS_FULL, budget=budget),
+        "work_precision": lambda: work_precision.run(quick=quick),
+        "throughput": lambda: throughput.run_throughput(quick=quick),
+        "threads": lambda: throughput.run_threads(quick=quick),
+        "memory": lambda: throughput.run_memory(quick=quick),
+    }
+    chosen = [name for name in SECTIONS if name in sections]
+    for i, name in enumerate(chosen, 1):
+        log(f"[{i}/{len(chosen)}] {name} ...")
+        done[name] = runners[name]()
     results["sections"] = done
+    log("targets and profiles ...")
     results["targets"] = targets(done)
     md_path = out.with_suffix(".md")
     png = plots(results, out.with_suffix("")) if make_plots else []

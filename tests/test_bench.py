@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -111,6 +112,9 @@ def test_quick_bench_writes_every_section_and_file(quick_run):
     assert stdout == out.with_suffix(".md").read_text() + "\n"  # the CLI prints the markdown it wrote
     for path in results["files"]["plots"]:
         assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask  # the mode of any file the user writes, not 0600
     assert len(results["files"]["plots"]) == 3
     assert "## 3. Batched throughput" in stdout and "| B |" in stdout
 
