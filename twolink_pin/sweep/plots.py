@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import textwrap
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -169,7 +170,7 @@ def plot_map(
         source = "paper arm" if "parameters" in study.arm else study.arm.get("source", "arm")
         springs = [k for k, _ in study.arm["springs"] if k]
         title = f"{quantity} of the {source}{' with springs' if springs else ''}, {study.t_final:g} s, dt = {study.dt:g} s"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(textwrap.fill(title, 80), fontsize=10)
     if notes:
         ax.text(0.01, -0.12, "; ".join(notes), transform=ax.transAxes, fontsize=8, va="top")
     fig.tight_layout()
