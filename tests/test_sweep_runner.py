@@ -199,3 +199,12 @@ def test_cli_reads_a_point_list_from_csv(tmp_path):
         _space(argparse.Namespace(grid=[], random=[], points=str(tmp_path / "bad.csv"), samples_count=None, seed=0))
     with pytest.raises(ParameterError, match=r"--random needs --samples-count N"):
         _space(argparse.Namespace(grid=[], random=["q1=0:1"], points=None, samples_count=None, seed=0))
+
+
+def test_a_scheduler_without_workers_is_a_cluster_error(tmp_path):
+    study = grid_study(ARM, ["q1=-1:1:4"], t_final=0.5, dt=0.01, keep=["final_state"])
+    with LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                      silence_logs=logging.ERROR) as empty:
+        with pytest.raises(ClusterError, match=r"has no workers after 0.5 s"):
+            run_study(study, tmp_path / "s.zarr", scheduler=empty.scheduler_address, connect_timeout=0.5)
+    assert SweepStore.open(tmp_path / "s.zarr").progress() == (0, 1)  # the empty store stays, to resume

@@ -115,7 +115,7 @@ def run_study(
         retries: Times a chunk whose task raised is tried again.
         progress: Called as ``progress(chunks_done, chunks_total)`` after each chunk is
             stored (and once at the start).
-        connect_timeout: Seconds to wait for ``scheduler`` to answer.
+        connect_timeout: Seconds to wait for ``scheduler`` to answer and to have a worker.
 
     Raises:
         StoreError: the store holds another study or is not a sweep store.
@@ -143,6 +143,12 @@ def run_study(
             except (OSError, TimeoutError, ValueError) as err:
                 raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
         try:
+            try:
+                client.wait_for_workers(1, timeout=float(connect_timeout))
+            except TimeoutError as err:
+                raise ClusterError(
+                    f"the Dask scheduler at {client.scheduler.address} has no workers after {connect_timeout:g} s"
+                ) from err
             n_workers = len(client.scheduler_info().get("workers", {}))
             description = {**study.description(), "_id": study.study_id}
             # import the library on every worker now: part of starting, not of computing
