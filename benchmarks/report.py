@@ -108,10 +108,11 @@ def markdown(results: dict[str, Any]) -> str:
                        f" | {_rate(mj)} | {ratio[0]} | {ratio[1]} |")
     if "threads" in sec:
         out += ["", "## 4. Thread scaling [M motion-steps/s], RK4", "",
-                "| B | threads | pinocchio | mujoco rollout |", "| ---: | ---: | ---: | ---: |"]
+                "| B | threads | closed-form | pinocchio | mujoco rollout |", "| ---: | ---: | ---: | ---: | ---: |"]
         for r in sec["threads"]["rows"]:
             rate = r["motion_steps_per_second"]
-            out.append(f"| {r['B']} | {r['threads']} | {_rate(rate.get('pinocchio'))} | {_rate(rate.get('mujoco rollout'))} |")
+            out.append(f"| {r['B']} | {r['threads']} | {_rate(rate.get('closed-form'))} | {_rate(rate.get('pinocchio'))} "
+                       f"| {_rate(rate.get('mujoco rollout'))} |")
     if "memory" in sec:
         mem = sec["memory"]
         out += ["", "## Memory", ""]

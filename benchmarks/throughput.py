@@ -135,7 +135,7 @@ def run_throughput(*, quick: bool) -> dict[str, object]:
 
 
 def run_threads(*, quick: bool) -> dict[str, object]:
-    """Section 4: the Pinocchio backend and MuJoCo's rollout on 1 thread and on all cores."""
+    """Section 4: both backends and MuJoCo's rollout on 1 thread and on all cores."""
     arm = bench_arm("two-link")
     mj = MujocoRollout(arm)
     cores = default_threads()
@@ -145,7 +145,7 @@ def run_threads(*, quick: bool) -> dict[str, object]:
     try:
         for b in sizes:
             for n in counts:
-                rows.append(_measure(arm, mj, b, _steps(b, quick), n, 3, engines=("pinocchio", "mujoco rollout")))
+                rows.append(_measure(arm, mj, b, _steps(b, quick), n, 3))
     finally:
         mj.close()
     return {"arm": "two-link", "integrator": "rk4", "dt": DT, "cores": cores, "rows": rows}

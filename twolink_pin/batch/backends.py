@@ -54,7 +54,8 @@ class ClosedFormBackend:
     Requires an arm built from :class:`~twolink_pin.parameters.TwoLinkParameters`
     (``arm.parameters`` is not ``None``).  One evaluation is NumPy on the calling
     thread; ``chunk_threads`` says on how many threads the integrator may run separate
-    chunks (``threads``, default the cores).
+    chunks (``threads``, default 1: NumPy's per-call overhead holds the GIL, so chunk
+    threads pay only for large batches on an otherwise idle machine).
     """
 
     name = "closed-form"
@@ -71,7 +72,7 @@ class ClosedFormBackend:
             raise StateError(f"backend 'closed-form' needs 2 joints, {arm.source} has {arm.nv}", name="backend")
         self.arm = arm
         self.nv = 2
-        self.threads = default_threads() if threads is None else int(threads)
+        self.threads = 1 if threads is None else int(threads)
         self.chunk_threads = self.threads
         self.params = p.replace(g=arm.gravity) if p.g != arm.gravity else p
         p = self.params

@@ -136,11 +136,12 @@ def simulate_batch(
             (order 1), ``"semi-implicit-euler"`` (symplectic, order 1).
         samples: Number S >= 2 of evenly spaced sample times from 0 to t_final
             inclusive; ``S - 1`` must divide ``N`` so each sample falls on a step.
-        threads: Threads (default: the cores this process may use).  Pinocchio: the
-            OpenMP threads of ``abaInParallel`` in every evaluation.  Closed form: without
-            an observer, the batch is split into at least ``threads`` chunks integrated
-            on as many Python threads (NumPy releases the GIL inside its loops); with an
-            observer, or below 512 motions a thread, one thread.
+        threads: Pinocchio: the OpenMP threads of ``abaInParallel`` in every
+            evaluation (default: the cores this process may use).  Closed form (default
+            1): without an observer, the batch is split into at least ``threads`` chunks
+            integrated on as many Python threads (NumPy releases the GIL inside its
+            loops, not between them); with an observer, or below 512 motions a thread,
+            one thread.
         backend: ``"closed-form"`` (the planar two-link arm only, NumPy),
             ``"pinocchio"`` (any arm, ``pin.abaInParallel``) or ``"auto"`` (the closed
             form when ``arm.parameters`` is not ``None``, else Pinocchio).  The two
