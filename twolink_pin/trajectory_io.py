@@ -21,13 +21,11 @@ the old file or the new one, never half of one.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
 import os
-import tempfile
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -35,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._atomic import atomic_write
 from .energy import Energy
 from .errors import TrajectoryFileError, TwoLinkError
 from .trajectory import Trajectory, TrajectoryMetadata
@@ -155,22 +154,13 @@ def _build(path: Path, header: dict[str, Any], meta: TrajectoryMetadata, arrays:
 
 
 # ---------------------------------------------------------------------- atomic write
-def _atomic_write(path: Path, write: Callable[[io.IOBase], None], *, binary: bool) -> None:
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise TrajectoryFileError(f"{path}: folder {folder} does not exist", path=str(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+def _atomic_write(path: Path, write: Callable[[Any], None], *, binary: bool) -> None:
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})) as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
+        atomic_write(path, write, binary=binary)
+    except FileNotFoundError as err:
+        raise TrajectoryFileError(f"{path}: {err}", path=str(path)) from err
+    except OSError as err:
+        raise TrajectoryFileError(f"{path}: cannot be written ({err.strerror or err})", path=str(path)) from err
 
 
 def _suffix(path: Path) -> str:
@@ -365,7 +355,8 @@ def arm_from_metadata(meta: TrajectoryMetadata) -> Arm:
             arm = load_arm(TwoLinkParameters(**meta.parameters), **overrides)
         else:
             arm = None
-            if meta.source.startswith("erd:") or (meta.source and not meta.source.startswith("<") and Path(meta.source).is_file()):
+            on_disk = bool(meta.source) and not meta.source.startswith("<") and Path(meta.source).is_file()
+            if meta.source.startswith("erd:") or on_disk:
                 try:
                     candidate = load_arm(meta.source, **overrides)
                     arm = candidate if candidate.urdf == meta.urdf else None

@@ -1,0 +1,36 @@
+"""``twolink reproduce [--out DIR]``: the paper's Section 5 run redone, corrected and finished."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reproduce",
+        help="redo the paper's simulation and write report.md, report.json and the figures",
+        description=(
+            "Redo the paper's Section 5 run under each reading of its inertia; write the comparison table, "
+            "Figs. 2-4, the chaos study (tolerance, initial state, Lyapunov exponent), the errata with "
+            "evidence and the spring-attached runs of its future work into DIR."
+        ),
+    )
+    parser.add_argument("--out", default=None, metavar="DIR", help="output folder (default ./reproduce-output)")
+    parser.add_argument("--quiet", action="store_true", help="print only the result")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..reproduce import DEFAULT_OUT, reproduce
+
+    def tell(message: str) -> None:
+        if not args.quiet:
+            print(f"... {message}", file=sys.stderr, flush=True)
+
+    result = reproduce(args.out or DEFAULT_OUT, progress=tell)
+    chosen = result.chosen_reading
+    print(f"wrote {len(result.files)} files to {result.out_dir} in {result.seconds:.1f} s")
+    print(f"reading that reproduces the paper: {chosen or 'none'}")
+    print(f"report: {result.out_dir / 'report.md'}")
+    return 0

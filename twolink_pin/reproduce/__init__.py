@@ -1,0 +1,142 @@
+"""``twolink reproduce``: the paper's Section 5 run redone, corrected and finished.
+
+:func:`reproduce` simulates the runs (the free arm under each inertia reading, then the
+spring-attached arms of the paper's future work), runs each section of
+:data:`SECTIONS` in order, and writes ``report.md``, ``report.json`` and every figure
+into one folder.  A section is ``section(ctx: Context) -> (markdown, data, files)``;
+``ctx.runs`` lists every :class:`Run` (name, arm, trajectory) for sections that show
+them, ``ctx.results`` the data of the sections before.  One module per section:
+:mod:`.report` (the table and the reading), :mod:`.figures` (Figs. 2-4),
+:mod:`.chaos` (final angles, Lyapunov exponent), :mod:`.errata`, :mod:`.future_work`.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import TwoLinkError
+from . import chaos, errata, figures, future_work, report
+from .runs import Context, Run, Section, SectionResult, free_runs
+
+#: The sections in report order: (key in report.json, function).  Add to this list (or
+#: pass ``sections=``) to plug in another section.
+SECTIONS: list[tuple[str, Section]] = [
+    ("paper_table", report.section),
+    ("figures", figures.section),
+    ("chaos", chaos.section),
+    ("errata", errata.section),
+    ("future_work", future_work.section),
+]
+
+DEFAULT_OUT = "reproduce-output"
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """What :func:`reproduce` made.
+
+    Attributes:
+        out_dir: The folder written.
+        files: Every file written (figures, report.md, report.json).
+        context: The shared context (runs, chosen reading, section data).
+        seconds: Wall time of the whole reproduction [s].
+    """
+
+    out_dir: Path
+    files: list[Path]
+    context: Context
+    seconds: float
+
+    @property
+    def chosen_reading(self) -> str | None:
+        return self.context.chosen_reading
+
+
+def reproduce(
+    out_dir: str | os.PathLike = DEFAULT_OUT,
+    *,
+    sections: list[tuple[str, Section]] | None = None,
+    progress: Any = None,
+) -> Reproduction:
+    """Redo the paper's Section 5 run and write the report into ``out_dir`` (created).
+
+    Args:
+        out_dir: Output folder.
+        sections: ``(key, section)`` pairs to run instead of :data:`SECTIONS`.
+        progress: Optional callable ``progress(message: str)`` told of each step.
+
+    Raises:
+        TwoLinkError: the folder cannot be created.
+    """
+    start = time.perf_counter()
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise TwoLinkError(f"{out}: cannot create the output folder ({err.strerror or err})") from err
+    tell = progress or (lambda message: None)
+    ctx = Context(out_dir=out)
+    tell("simulating the paper's run under each inertia reading")
+    ctx.runs.extend(free_runs())
+    results: list[tuple[str, SectionResult]] = []
+    timings: dict[str, float] = {}
+    springs_added = False
+    for key, section in sections if sections is not None else SECTIONS:
+        if key != "paper_table" and not springs_added:  # after the reading is decided
+            tell("simulating the spring-attached runs")
+            future_work.add_runs(ctx)
+            springs_added = True
+        tell(f"section {key}")
+        t0 = time.perf_counter()
+        markdown, data, files = section(ctx)
+        timings[key] = time.perf_counter() - t0
+        result = SectionResult(markdown, data, list(files))
+        ctx.results[key] = data
+        results.append((key, result))
+    seconds = time.perf_counter() - start
+    meta = {
+        "command": "twolink reproduce",
+        "seconds": seconds,
+        "section_seconds": timings,
+        "chosen_reading": ctx.chosen_reading,
+        "runs": [{"name": r.name, "label": r.label, "reading": r.reading, "kind": r.kind,
+                  "samples": len(r.trajectory), "method": r.trajectory.metadata.method,
+                  "rtol": r.trajectory.metadata.rtol, "atol": r.trajectory.metadata.atol} for r in ctx.runs],
+        "python": platform.python_version(),
+        "versions": _versions(),
+    }
+    preamble = _preamble(ctx, seconds)
+    written = report.write_report(out, "Dynamic modelling of the spring-attached two-link planar manipulator: "
+                                  "the paper reproduced, corrected and finished", preamble, results, meta)
+    files = [p for _, r in results for p in r.files] + written
+    return Reproduction(out_dir=out, files=files, context=ctx, seconds=seconds)
+
+
+def _preamble(ctx: Context, seconds: float) -> str:
+    chosen = ctx.chosen_reading
+    verdict = (f"**Result: the {chosen} reading of the inertia reproduces the paper's figures; the printed "
+               "I1 = I2 = 1.0 kg m^2 does not.**" if chosen else
+               "**Result: no reading of the inertia reproduces the paper's velocity ranges.**")
+    return ("Denizhan, 'Dynamic Modelling of the Spring Attached Two-Link Planar Manipulator', IJCESEN 9(2), 2023, "
+            "Section 5, redone with twolink-pin (Pinocchio's ABA, SciPy's integrators). " + verdict
+            + f" Made by `twolink reproduce` in {seconds:.1f} s.")
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {}
+    for name in ("twolink-pin", "pin", "numpy", "scipy", "matplotlib", "sympy"):
+        try:
+            out[name] = md.version(name)
+        except md.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+__all__ = ["DEFAULT_OUT", "SECTIONS", "Context", "Reproduction", "Run", "Section", "SectionResult", "reproduce"]

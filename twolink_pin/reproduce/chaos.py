@@ -1,0 +1,191 @@
+r"""Why the final angles differ: solver tolerance, a 1e-9 change of q1(0), and the
+largest Lyapunov exponent with the predictability horizon it implies.
+
+The largest Lyapunov exponent is estimated from the variational equations along the
+run (Benettin's method): a tangent vector :math:`\delta x = (\delta q, \delta v)` obeys
+
+.. math::
+
+    \dot{\delta q} = \delta v, \qquad
+    \dot{\delta v} = \frac{\partial a}{\partial q}\,\delta q + \frac{\partial a}{\partial v}\,\delta v
+
+with the Jacobians from :meth:`Arm.forward_dynamics_derivatives` (Pinocchio's ABA
+derivatives); it is renormalised every :data:`RENORMALISE` seconds and
+:math:`\lambda = \frac{1}{T}\sum_k \ln\|\delta x(t_k)\|`.  An error :math:`\delta_0`
+grows to :math:`\Delta` in about :math:`t_h = \ln(\Delta/\delta_0)/\lambda`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.integrate
+
+from ..arm import Arm
+from ..simulation import simulate
+from .figures import log_axis_values, new_figure, save_figure, time_axis
+from .runs import PAPER_Q0, PAPER_T_FINAL, PAPER_V0, Context, SectionResult
+
+RTOLS = tuple(10.0**-k for k in range(3, 13))  # 1e-3 (ode45's default) .. 1e-12
+ATOL_RATIO = 1e-3  # atol = 1e-3 rtol, as ode45's defaults (1e-3, 1e-6)
+PERTURBATION = 1e-9  # [rad] added to q1(0)
+RENORMALISE = 0.5  # [s] between renormalisations of the tangent vector
+HORIZON_ERROR = 0.1  # [rad] error at which a prediction is considered lost
+READING_STYLES = {"printed": "o-", "slender-rod": "s-", "point-mass": "^-"}
+
+
+def largest_lyapunov_exponent(
+    arm: Arm, q0: Any, v0: Any, t_final: float, *, renormalise: float = RENORMALISE,
+    rtol: float = 1e-9, atol: float = 1e-11, seed: int = 0,
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """Largest Lyapunov exponent [1/s] over [0, t_final] from the variational equations.
+
+    Returns ``(lambda, times, running)``: the estimate at ``t_final`` and the running
+    estimate ``(1/t_k) sum ln ||dx||`` at each renormalisation time ``t_k`` [s].
+    """
+    nv = arm.nv
+
+    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+        q, v, dq, dv = y[:nv], y[nv:2 * nv], y[2 * nv:3 * nv], y[3 * nv:]
+        a = arm.forward_dynamics(q, v)
+        a_q, a_v, _ = arm.forward_dynamics_derivatives(q, v)
+        return np.concatenate([v, a, dv, a_q @ dq + a_v @ dv])
+
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=2 * nv)
+    d /= np.linalg.norm(d)
+    x = np.concatenate([np.asarray(q0, float), np.asarray(v0, float)])
+    edges = np.arange(0.0, t_final + 0.5 * renormalise, renormalise)
+    edges[-1] = t_final
+    log_sum = 0.0
+    running = []
+    for t0, t1 in zip(edges[:-1], edges[1:]):
+        sol = scipy.integrate.solve_ivp(rhs, (t0, t1), np.concatenate([x, d]), method="DOP853",
+                                        rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"variational integration failed at t = {t0:.3g} s: {sol.message}")
+        y = sol.y[:, -1]
+        x, d = y[:2 * nv], y[2 * nv:]
+        norm = float(np.linalg.norm(d))
+        log_sum += math.log(norm)
+        d = d / norm
+        running.append(log_sum / t1)
+    return running[-1], edges[1:], np.array(running)
+
+
+def horizon(lam: float, initial_error: float, tolerated: float = HORIZON_ERROR) -> float:
+    """Time [s] for an error ``initial_error`` to grow to ``tolerated`` at rate ``lam`` [1/s]."""
+    return math.log(tolerated / initial_error) / lam if lam > 0 else math.inf
+
+
+def tolerance_sweep(arm: Arm) -> list[dict[str, float]]:
+    """Final angles, energy drift and work of the paper's run with RK45 at each of :data:`RTOLS`."""
+    out = []
+    for rtol in RTOLS:
+        tr = simulate(arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, samples=921, method="RK45",
+                      rtol=rtol, atol=ATOL_RATIO * rtol)
+        total = np.asarray(tr.energy.total)
+        out.append({"rtol": rtol, "atol": ATOL_RATIO * rtol, "q1_final": float(tr.q[-1, 0]),
+                    "q2_final": float(tr.q[-1, 1]), "energy_drift": tr.energy_drift(),
+                    "energy_drift_J": float(np.max(np.abs(total - total[0]))), "nfev": tr.nfev,
+                    "success": tr.success})
+    return out
+
+
+def section(ctx: Context) -> SectionResult:
+    """Final angles against tolerance and initial state; Lyapunov exponent and horizon."""
+    files: list[Path] = []
+    data: dict[str, Any] = {"rtols": list(RTOLS), "perturbation_rad": PERTURBATION, "readings": {}}
+    runs = ctx.free_runs()
+    fig_tol, (ax_q1, ax_q2, ax_e) = new_figure(3, height=2.7)
+    fig_div, (ax_div,) = new_figure(height=4.4)
+    fig_lya, (ax_lya,) = new_figure(height=3.8)
+    for run in runs:
+        reading, ref = run.reading, run.trajectory
+        sweep = tolerance_sweep(run.arm)
+        perturbed = simulate(run.arm, (PAPER_Q0[0] + PERTURBATION, PAPER_Q0[1]), PAPER_V0, PAPER_T_FINAL,
+                             t_eval=ref.t)
+        gap = np.linalg.norm(np.hstack([perturbed.q - ref.q, perturbed.v - ref.v]), axis=1)
+        lam, lya_t, running = largest_lyapunov_exponent(run.arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL)
+        parted = np.flatnonzero(np.max(np.abs(perturbed.q - ref.q), axis=1) > HORIZON_ERROR)
+        data["readings"][reading] = {
+            "reference": {"method": ref.metadata.method, "rtol": ref.metadata.rtol, "atol": ref.metadata.atol,
+                          "q1_final": float(ref.q[-1, 0]), "q2_final": float(ref.q[-1, 1]),
+                          "energy_drift": ref.energy_drift()},
+            "sweep": sweep,
+            "perturbed": {"q1_final": float(perturbed.q[-1, 0]), "q2_final": float(perturbed.q[-1, 1]),
+                          "final_state_gap": float(gap[-1]),
+                          "parted_at_s": float(ref.t[parted[0]]) if parted.size else None},
+            "lyapunov_exponent_per_s": lam,
+            "lyapunov_running": {"t": lya_t.tolist(), "lambda": running.tolist()},
+            "horizon_s": {"perturbation_1e-9": horizon(lam, PERTURBATION), "ode45_rtol_1e-3": horizon(lam, 1e-3)},
+        }
+        style = READING_STYLES.get(reading, "o-")
+        ax_q1.semilogx([s["rtol"] for s in sweep], [s["q1_final"] for s in sweep], style, label=reading)
+        ax_q2.semilogx([s["rtol"] for s in sweep], [s["q2_final"] for s in sweep], style, label=reading)
+        ax_e.loglog([s["rtol"] for s in sweep], log_axis_values([s["energy_drift_J"] for s in sweep]), style,
+                    label=reading)
+        line = ax_div.semilogy(ref.t, log_axis_values(gap), lw=1.0, label=f"{reading}: |dx(t)|")[0]
+        ax_div.semilogy(ref.t, PERTURBATION * np.exp(lam * ref.t), ":", color=line.get_color(), lw=1.2,
+                        label=f"{reading}: 1e-9 exp({lam:.2f} t)")
+        ax_lya.plot(lya_t, running, style, ms=3, label=f"{reading} ({lam:.2f} 1/s at 10 s)")
+    for ax, name in ((ax_q1, "q1(10 s) [rad]"), (ax_q2, "q2(10 s) [rad]")):
+        ax.set_ylabel(name)
+    ax_e.set_ylabel("max |E(t) - E(0)| [J]")
+    ax_e.set_xlabel("relative tolerance rtol of RK45 (atol = 1e-3 rtol)")
+    ax_e.invert_xaxis()
+    ax_q1.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=3, frameon=False, fontsize="small")
+    fig_tol.suptitle("Final angles and energy drift against solver tolerance\n"
+                     "(left: MATLAB ode45's default rtol = 1e-3)", fontsize="medium")
+    files.append(save_figure(fig_tol, ctx.out_dir / "chaos_tolerance.png"))
+    time_axis(ax_div, runs[0].trajectory)
+    ax_div.set_ylabel("state distance |dq, dq'| [rad, rad/s]")
+    ax_div.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=2, frameon=False, fontsize="small")
+    fig_div.suptitle("Growth of a 1e-9 rad change of q1(0), with the Lyapunov rate", fontsize="medium")
+    files.append(save_figure(fig_div, ctx.out_dir / "chaos_divergence.png"))
+    ax_lya.set_xlabel("time t [s]")
+    ax_lya.set_ylabel("running estimate of lambda [1/s]")
+    ax_lya.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=3, frameon=False, fontsize="small")
+    fig_lya.suptitle("Largest Lyapunov exponent (variational equations, Benettin)", fontsize="medium")
+    files.append(save_figure(fig_lya, ctx.out_dir / "chaos_lyapunov.png"))
+    return SectionResult(_markdown(data, [p.name for p in files]), data, files)
+
+
+def _markdown(data: dict[str, Any], names: list[str]) -> str:
+    lines = ["## Why the final angles differ", "",
+             "The paper's final angles (-9.8314, 6.6568 rad) cannot be reproduced: the motion is chaotic, and "
+             "the answer depends on the solver's tolerance and on the last digits of the initial state.", "",
+             "### Final angles against solver tolerance (RK45, the Dormand-Prince pair of MATLAB's ode45)", ""]
+    readings = list(data["readings"])
+    lines.append("| rtol | " + " | ".join(f"{r}: q1, q2 (10 s) [rad] | {r}: max abs(E - E0) [J]" for r in readings) + " |")
+    lines.append("| --- | " + " | ".join("--- | ---" for _ in readings) + " |")
+    for i, rtol in enumerate(data["rtols"]):
+        cells = []
+        for r in readings:
+            s = data["readings"][r]["sweep"][i]
+            cells.append(f"{s['q1_final']:.4f}, {s['q2_final']:.4f} | {s['energy_drift_J']:.2e}")
+        lines.append(f"| {rtol:.0e} | " + " | ".join(cells) + " |")
+    cells = []
+    for r in readings:
+        ref = data["readings"][r]["reference"]
+        cells.append(f"{ref['q1_final']:.4f}, {ref['q2_final']:.4f} | drift {ref['energy_drift']:.1e} (relative)")
+    lines.append("| DOP853 1e-10 (reference) | " + " | ".join(cells) + " |")
+    lines += ["", "### A 1e-9 rad change of q1(0), and the largest Lyapunov exponent", "",
+              "| reading | q1, q2 (10 s), q1(0) + 1e-9 [rad] | parted by 0.1 rad at [s] | lambda [1/s] | "
+              "horizon from a 1e-9 error [s] | horizon at ode45 defaults (1e-3) [s] |",
+              "| --- | --- | --- | --- | --- | --- |"]
+    for r in readings:
+        d = data["readings"][r]
+        parted = d["perturbed"]["parted_at_s"]
+        lines.append(f"| {r} | {d['perturbed']['q1_final']:.4f}, {d['perturbed']['q2_final']:.4f} | "
+                     f"{'not within 10 s' if parted is None else f'{parted:.2f}'} | {d['lyapunov_exponent_per_s']:.3f} | "
+                     f"{d['horizon_s']['perturbation_1e-9']:.1f} | {d['horizon_s']['ode45_rtol_1e-3']:.1f} |")
+    lines += ["", f"The horizon is t_h = ln(0.1 rad / error) / lambda, with lambda from the variational equations "
+              f"renormalised every {RENORMALISE} s over the 10 s run (a finite-time estimate; see the running "
+              "estimate). Beyond t_h no solver, however accurate, predicts the angles to 0.1 rad from an initial "
+              "state known to that error, and ode45's defaults add errors of 1e-3 at every step.", "",
+              "Figures: " + ", ".join(f"[{n}]({n})" for n in names), ""]
+    return "\n".join(lines)

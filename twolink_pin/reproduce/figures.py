@@ -1,0 +1,181 @@
+"""Figures 2, 3 and 4 of the paper (angles, velocities, energies against time), redone
+for each inertia reading, and the plotting helpers the other sections share.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects with the Agg canvas (no
+pyplot global state, no display needed) and saved atomically as PNG.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .._atomic import atomic_write
+from ..trajectory import Trajectory
+from .runs import Context, Run, SectionResult
+
+DPI = 110
+#: The paper's reported values drawn on its figures (SPEC.md section 4).
+PAPER = {
+    "q_final": (-9.8314, 6.6568),  # [rad] at t = 10 s
+    "v1_range": (-10.9336, 10.7907),  # [rad/s]
+    "v2_range": (-30.5479, 28.8705),  # [rad/s]
+    "total": 17.4636,  # [J]
+    "kinetic_max": 36.7360,  # [J]
+    "gravity_range": (-19.1888, 17.4636),  # [J]
+}
+JOINT_COLOURS = ("tab:blue", "tab:orange")
+ENERGY_COLOURS = {"kinetic": "tab:red", "potential": "tab:green", "spring": "tab:purple", "total": "black"}
+
+
+def new_figure(rows: int = 1, *, height: float = 4.2, width: float = 8.0) -> tuple[Figure, list[Axes]]:
+    """A figure with ``rows`` stacked axes sharing the time axis, constrained layout."""
+    fig = Figure(figsize=(width, height * rows if rows > 1 else height), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig, list(axes)
+
+
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Save ``fig`` as PNG at ``path`` atomically."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=DPI)
+    return atomic_write(path, lambda fh: fh.write(buffer.getvalue()), binary=True)
+
+
+def time_axis(ax: Axes, trajectory: Trajectory) -> None:
+    ax.set_xlabel("time t [s]")
+    ax.set_xlim(float(trajectory.t[0]), float(trajectory.t[-1]))
+
+
+def legend(ax: Axes, **kwargs: object) -> None:
+    """A legend outside the data, above the axes, so that it never hides a curve."""
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=kwargs.pop("ncol", 3), frameon=False,
+              fontsize="small", **kwargs)
+
+
+def plot_angles(ax: Axes, trajectory: Trajectory, *, prefix: str = "", style: str = "-") -> None:
+    for i in range(trajectory.nv):
+        ax.plot(trajectory.t, trajectory.q[:, i], style, color=JOINT_COLOURS[i % 2], lw=1.2,
+                label=f"{prefix}q{i + 1}")
+    ax.set_ylabel("joint angle q [rad]")
+
+
+def plot_velocities(ax: Axes, trajectory: Trajectory, *, prefix: str = "", style: str = "-") -> None:
+    for i in range(trajectory.nv):
+        ax.plot(trajectory.t, trajectory.v[:, i], style, color=JOINT_COLOURS[i % 2], lw=1.0,
+                label=f"{prefix}q{i + 1}'")
+    ax.set_ylabel("joint velocity q' [rad/s]")
+
+
+def plot_energies(ax: Axes, trajectory: Trajectory, *, springs: bool = False) -> None:
+    e = trajectory.energy
+    ax.plot(trajectory.t, e.kinetic, color=ENERGY_COLOURS["kinetic"], lw=1.0, label="kinetic T")
+    ax.plot(trajectory.t, e.gravity, color=ENERGY_COLOURS["potential"], lw=1.0, label="gravitational V")
+    if springs:
+        ax.plot(trajectory.t, e.spring, color=ENERGY_COLOURS["spring"], lw=1.0, label="spring U")
+    ax.plot(trajectory.t, e.total, color=ENERGY_COLOURS["total"], lw=1.6,
+            label="total E = T + V + U" if springs else "total E = T + V")
+    ax.set_ylabel("energy [J]")
+
+
+def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True) -> list[Path]:
+    """Figures 2, 3 and 4 of the paper for one run; the paper's reported values dotted."""
+    tr = run.trajectory
+    files = []
+    springs = run.kind != "free"
+
+    fig, (ax,) = new_figure()
+    plot_angles(ax, tr)
+    if paper_marks:
+        ax.plot([tr.t[-1]] * 2, PAPER["q_final"], "kx", ms=9, mew=2, label="paper's final q1, q2")
+    time_axis(ax, tr)
+    fig.suptitle(f"Angular positions of link 1 and link 2 (paper's Fig. 2)\n{run.label}", fontsize="medium")
+    legend(ax)
+    files.append(save_figure(fig, out_dir / f"fig2_angles_{run.name}.png"))
+
+    fig, (ax,) = new_figure()
+    plot_velocities(ax, tr)
+    if paper_marks:
+        for i, key in enumerate(("v1_range", "v2_range")):
+            for j, value in enumerate(PAPER[key]):
+                ax.axhline(value, color=JOINT_COLOURS[i], ls=":", lw=1.2,
+                           label=f"paper's q{i + 1}' range" if j == 0 else None)
+    time_axis(ax, tr)
+    fig.suptitle(f"Velocities of link 1 and link 2 (paper's Fig. 3)\n{run.label}", fontsize="medium")
+    legend(ax, ncol=4)
+    files.append(save_figure(fig, out_dir / f"fig3_velocities_{run.name}.png"))
+
+    fig, (ax,) = new_figure()
+    plot_energies(ax, tr, springs=springs)
+    if paper_marks:
+        ax.axhline(PAPER["kinetic_max"], color=ENERGY_COLOURS["kinetic"], ls=":", lw=1.2, label="paper's max T")
+        ax.axhline(PAPER["gravity_range"][0], color=ENERGY_COLOURS["potential"], ls=":", lw=1.2,
+                   label="paper's min V")
+    time_axis(ax, tr)
+    fig.suptitle(f"Total, kinetic and potential energy (paper's Fig. 4)\n{run.label}", fontsize="medium")
+    legend(ax, ncol=3)
+    files.append(save_figure(fig, out_dir / f"fig4_energies_{run.name}.png"))
+    return files
+
+
+def comparison_figure(runs: Sequence[Run], quantity: str, path: Path, title: str) -> Path:
+    """One figure comparing ``runs`` for ``quantity`` in {"angles", "velocities", "energies"}."""
+    styles = ("-", "--", "-.", ":")
+    colours = ("black", "tab:blue", "tab:red", "tab:green")
+    if quantity in ("angles", "velocities"):
+        fig, axes = new_figure(2, height=3.2)
+        for i, ax in enumerate(axes):
+            for k, run in enumerate(runs):
+                tr = run.trajectory
+                y = tr.q[:, i] if quantity == "angles" else tr.v[:, i]
+                ax.plot(tr.t, y, styles[k % 4], color=colours[k % 4], lw=1.0, label=run.label)
+            unit = "rad" if quantity == "angles" else "rad/s"
+            ax.set_ylabel(f"q{i + 1}{'' if quantity == 'angles' else chr(39)} [{unit}]")
+    elif quantity == "energies":
+        fig, axes = new_figure(3, height=2.6)
+        parts = (("kinetic T [J]", lambda e: e.kinetic), ("potential V + U [J]", lambda e: e.gravity + e.spring),
+                 ("total E [J]", lambda e: e.total))
+        for ax, (ylabel, get) in zip(axes, parts):
+            for k, run in enumerate(runs):
+                tr = run.trajectory
+                ax.plot(tr.t, get(tr.energy), styles[k % 4], color=colours[k % 4], lw=1.0, label=run.label)
+            ax.set_ylabel(ylabel)
+    else:
+        raise ValueError(f"quantity must be angles, velocities or energies, got {quantity!r}")
+    time_axis(axes[-1], runs[0].trajectory)
+    axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=1, frameon=False, fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    return save_figure(fig, path)
+
+
+def section(ctx: Context) -> SectionResult:
+    """Figures 2-4 for the free run under every inertia reading."""
+    files: list[Path] = []
+    lines = ["## Figures 2, 3 and 4, for each inertia reading", "",
+             "Each figure redraws the paper's, on its axes (time 0-10 s); the paper's reported values are "
+             "dotted (ranges) or crosses (final angles).", "",
+             "| reading | angles (Fig. 2) | velocities (Fig. 3) | energies (Fig. 4) |", "| --- | --- | --- | --- |"]
+    data: dict[str, list[str]] = {}
+    for run in ctx.free_runs():
+        written = paper_figures(run, ctx.out_dir)
+        files += written
+        data[run.reading] = [p.name for p in written]
+        lines.append(f"| {run.reading} | " + " | ".join(f"[{p.name}]({p.name})" for p in written) + " |")
+    return SectionResult("\n".join(lines) + "\n", {"files": data}, files)
+
+
+def log_axis_values(values: Sequence[float]) -> np.ndarray:
+    """``values`` as an array with zeros lifted to the smallest positive value (for log axes)."""
+    arr = np.abs(np.asarray(values, dtype=float))
+    positive = arr[arr > 0]
+    floor = positive.min() if positive.size else 1e-300
+    return np.where(arr > 0, arr, floor)

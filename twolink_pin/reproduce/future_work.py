@@ -1,0 +1,119 @@
+"""The paper's future work (its Section 6), done: the same run with torsion springs, its
+angle, velocity and energy plots, and one comparison figure per quantity with the free arm.
+
+Two spring sets, on the arm of the reading that reproduces the paper:
+
+* preloaded (eq. 26): :data:`twolink_pin.shipped.PAPER_SPRINGS`, k = (40, 15) N m/rad with
+  rest angles (pi/2, 0): link 1 is held upright;
+* relaxed at zero: :data:`ZERO_REST_SPRINGS`, k = (20, 10) N m/rad with q0 = 0 (the
+  paper's eqs. 24-25 with the sign corrected), stiff enough to matter: each k exceeds the
+  largest gravity torque on its joint, and the spring energy at the start is of the order
+  of the free arm's total energy.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..parameters import Spring
+from ..shipped import PAPER_SPRINGS
+from .figures import comparison_figure, paper_figures
+from .runs import Context, Run, SectionResult, paper_arm, paper_run
+
+ZERO_REST_SPRINGS: tuple[Spring, Spring] = (Spring(20.0, 0.0), Spring(10.0, 0.0))
+SPRING_SETS: dict[str, tuple[Spring, Spring]] = {
+    "springs-preloaded": PAPER_SPRINGS,
+    "springs-zero-rest": ZERO_REST_SPRINGS,
+}
+
+
+def _describe(springs: tuple[Spring, Spring]) -> str:
+    return ", ".join(f"k{i + 1} = {s.stiffness:g} N m/rad, q0{i + 1} = {s.rest_angle:.4g} rad"
+                     for i, s in enumerate(springs))
+
+
+def add_runs(ctx: Context) -> list[Run]:
+    """Simulate the paper's run with each spring set and append the runs to ``ctx.runs``."""
+    reading = ctx.reading_for_extensions
+    added = []
+    for name, springs in SPRING_SETS.items():
+        arm = paper_arm(reading, springs=list(springs))
+        run = Run(name=name, label=f"{'preloaded' if 'preloaded' in name else 'q0 = 0'} springs ({_describe(springs)})",
+                  arm=arm, trajectory=paper_run(arm), reading=reading, kind="springs")
+        ctx.runs.append(run)
+        added.append(run)
+    return added
+
+
+def run_summary(run: Run) -> dict[str, Any]:
+    """Ranges, energies and turns of one run."""
+    tr = run.trajectory
+    e = tr.energy
+    mech = np.asarray(e.kinetic) + np.asarray(e.gravity)
+    return {
+        "name": run.name,
+        "stiffness": run.arm.stiffness.tolist(),
+        "rest_angles": run.arm.rest_angles.tolist(),
+        "q1_range": [float(tr.q[:, 0].min()), float(tr.q[:, 0].max())],
+        "q2_range": [float(tr.q[:, 1].min()), float(tr.q[:, 1].max())],
+        "v1_range": [float(tr.v[:, 0].min()), float(tr.v[:, 0].max())],
+        "v2_range": [float(tr.v[:, 1].min()), float(tr.v[:, 1].max())],
+        "kinetic_max": float(np.max(e.kinetic)),
+        "spring_max": float(np.max(e.spring)),
+        "E0": float(e.total[0]),
+        "energy_drift": tr.energy_drift(),
+        "T_plus_V_spread_J": float(np.ptp(mech)),
+        "turns": [float(np.ptp(tr.q[:, i]) / (2.0 * math.pi)) for i in range(2)],
+    }
+
+
+def section(ctx: Context) -> SectionResult:
+    """Figures and table of the spring-attached runs against the free arm."""
+    reading = ctx.reading_for_extensions
+    free = ctx.run(f"free-{reading}")
+    spring_runs = [r for r in ctx.runs if r.kind == "springs"] or add_runs(ctx)
+    files: list[Path] = []
+    per_run: dict[str, list[str]] = {}
+    for run in spring_runs:
+        written = paper_figures(run, ctx.out_dir, paper_marks=False)
+        files += written
+        per_run[run.name] = [p.name for p in written]
+    compared = [free] + spring_runs
+    for quantity in ("angles", "velocities", "energies"):
+        files.append(comparison_figure(compared, quantity, ctx.out_dir / f"compare_{quantity}.png",
+                                       f"Free arm against spring-attached arms: {quantity} ({reading} reading)"))
+    summaries = [run_summary(r) for r in compared]
+    p = free.arm.parameters
+    g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g  # [N m], largest gravity torque on joint 1
+    g2 = p.m2 * p.lc2 * p.g
+    zero = ctx.run("springs-zero-rest")
+    u0 = float(zero.trajectory.energy.spring[0])
+    why = (f"q0 = 0 pair: k = ({ZERO_REST_SPRINGS[0].stiffness:g}, {ZERO_REST_SPRINGS[1].stiffness:g}) N m/rad, "
+           f"chosen to matter: k1 exceeds the largest gravity torque on joint 1, (m1 lc1 + m2 l1) g = {g1:.3g} N m, "
+           f"and k2 the {g2:.3g} N m on joint 2, so over a radian the springs outpull gravity; the spring energy at "
+           f"the start, U(0) = {u0:.4g} J, is of the order of the free arm's E = {free.trajectory.energy.total[0]:.4g} J.")
+    lines = ["## Future work of the paper: the arm with springs attached", "",
+             f"The paper's run (same initial state, 10 s) on the {reading} arm with two spring sets:", "",
+             f"- preloaded (eq. 26): {_describe(PAPER_SPRINGS)} (twolink_pin.shipped.PAPER_SPRINGS);",
+             f"- {why}", "",
+             "| run | q1 range [rad] | q2 range [rad] | q1' range [rad/s] | q2' range [rad/s] | max T [J] | "
+             "E(0) [J] | E drift | spread of T + V [J] | turns of link 1, 2 |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for s in summaries:
+        rng = lambda x: f"{x[0]:.3f} .. {x[1]:.3f}"  # noqa: E731
+        lines.append(f"| {s['name']} | {rng(s['q1_range'])} | {rng(s['q2_range'])} | {rng(s['v1_range'])} | "
+                     f"{rng(s['v2_range'])} | {s['kinetic_max']:.3f} | {s['E0']:.4f} | {s['energy_drift']:.1e} | "
+                     f"{s['T_plus_V_spread_J']:.3f} | {s['turns'][0]:.2f}, {s['turns'][1]:.2f} |")
+    lines += ["", "The paper expected that 'the total energy of the spring-attached two-link manipulator will not "
+              "remain constant'. It does, once the spring energy U is counted (E drift above); only T + V exchanges "
+              "energy with the springs (its spread above).", "",
+              "Figures: " + "; ".join(f"{name}: " + ", ".join(f"[{n}]({n})" for n in names)
+                                      for name, names in per_run.items())
+              + "; comparison with the free arm: "
+              + ", ".join(f"[compare_{q}.png](compare_{q}.png)" for q in ("angles", "velocities", "energies")), ""]
+    data = {"reading": reading, "choice": why, "runs": summaries, "files": [f.name for f in files]}
+    return SectionResult("\n".join(lines), data, files)

@@ -1,0 +1,213 @@
+"""The reproduction table (SPEC.md section 4: the paper's value against each inertia
+reading, with a verdict), the decision of which reading reproduces the paper, and the
+writing of ``report.md`` and ``report.json``.
+
+**Decision criterion.** The only reported quantities that depend on the inertia are the
+velocity ranges (the energies are bounded by E(0) whatever the inertia, the angles at
+t = 0 are the input).  A reading *reproduces the paper* when the median relative error
+of the four ends of the q1' and q2' ranges is at most :data:`DECISION_TOLERANCE` (1 %).
+The median, not the worst end, decides because the motion is chaotic: an extreme the
+paper's loose-tolerance run reached after its trajectory had left the true one cannot be
+matched by any accurate run.  If several readings pass, the smallest median wins.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._atomic import write_text
+from ..simulation import simulate
+from .runs import PAPER_Q0, PAPER_T_FINAL, PAPER_V0, Context, Run, SectionResult, extremes, inertia_label
+
+DECISION_TOLERANCE = 0.01  # median relative error of the velocity-range ends
+AGREE_TOLERANCE = 0.01  # a row "agrees" for a reading when every end is within 1 %
+PRINTED_DIGITS = 5e-5  # half a unit of the paper's 4th decimal
+DEPARTURE = 0.1  # [rad], distance at which two runs are said to have parted
+
+#: SPEC.md section 4, with units; pairs are (start, end) or (min, max).
+PAPER_TABLE: tuple[tuple[str, str, str, tuple[float, ...]], ...] = (
+    ("energy", "total energy (constant)", "J", (17.4636,)),
+    ("q_initial", "q1, q2 at t = 0", "rad", (1.0472, 0.7854)),
+    ("q_final", "q1, q2 at t = 10 s", "rad", (-9.8314, 6.6568)),
+    ("v1_range", "q1' range", "rad/s", (-10.9336, 10.7907)),
+    ("v2_range", "q2' range", "rad/s", (-30.5479, 28.8705)),
+    ("kinetic_range", "kinetic energy range", "J", (0.0, 36.7360)),
+    ("gravity_range", "potential energy range", "J", (-19.1888, 17.4636)),
+)
+DECIDING_ROWS = ("v1_range", "v2_range")
+
+
+def measured(run: Run) -> dict[str, tuple[float, ...]]:
+    """This project's value of each row of :data:`PAPER_TABLE` for one run."""
+    tr = run.trajectory
+    ext = extremes(run.fine if run.fine is not None else tr)
+    return {
+        "energy": (float(tr.energy.total[0]),),
+        "q_initial": tuple(float(x) for x in tr.q[0]),
+        "q_final": tuple(float(x) for x in tr.q[-1]),
+        "v1_range": (ext["v1_min"], ext["v1_max"]),
+        "v2_range": (ext["v2_min"], ext["v2_max"]),
+        "kinetic_range": (ext["kinetic_min"], ext["kinetic_max"]),
+        "gravity_range": (ext["gravity_min"], ext["gravity_max"]),
+    }
+
+
+def relative_errors(ours: tuple[float, ...], paper: tuple[float, ...]) -> list[float]:
+    """|ours - paper| / |paper| per entry (absolute error where the paper's value is 0)."""
+    return [abs(a - b) / abs(b) if b != 0 else abs(a - b) for a, b in zip(ours, paper)]
+
+
+def reading_verdict(ours: tuple[float, ...], paper: tuple[float, ...]) -> str:
+    if all(abs(a - b) <= PRINTED_DIGITS for a, b in zip(ours, paper)):
+        return "agrees to the printed digits"
+    errors = relative_errors(ours, paper)
+    worst = max(errors)
+    if worst <= AGREE_TOLERANCE:
+        return f"agrees within {100 * worst:.2g} %"
+    return f"differs (worst end {100 * worst:.3g} % off)"
+
+
+def ode45_departure_time(run: Run) -> float | None:
+    """When a run at MATLAB ode45's default tolerances (RK45, rtol 1e-3, atol 1e-6)
+    departs by :data:`DEPARTURE` rad from ``run`` (``None``: not within the run) [s]."""
+    loose = simulate(run.arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, t_eval=run.trajectory.t,
+                     method="RK45", rtol=1e-3, atol=1e-6)
+    gap = np.max(np.abs(loose.q - run.trajectory.q), axis=1)
+    parted = np.flatnonzero(gap > DEPARTURE)
+    return float(run.trajectory.t[parted[0]]) if parted.size else None
+
+
+def table(ctx: Context) -> dict[str, Any]:
+    """The table as data: rows, per-reading values, errors, verdicts; and the decision."""
+    runs = ctx.free_runs()
+    values = {run.reading: measured(run) for run in runs}
+    rows = []
+    for key, quantity, unit, paper in PAPER_TABLE:
+        per = {}
+        for reading, vals in values.items():
+            per[reading] = {"value": list(vals[key]), "relative_error": relative_errors(vals[key], paper),
+                            "verdict": reading_verdict(vals[key], paper)}
+        agreeing = [r for r, d in per.items() if max(d["relative_error"]) <= AGREE_TOLERANCE
+                    or d["verdict"].startswith("agrees to")]
+        if key == "q_final" and not agreeing:
+            verdict = "no reading: the motion is chaotic, see 'Why the final angles differ'"
+        elif len(agreeing) == len(per):
+            verdict = "every reading agrees (does not depend on the inertia)"
+        elif agreeing:
+            verdict = "agrees: " + ", ".join(agreeing)
+        else:
+            best = min(per, key=lambda r: float(np.median(per[r]["relative_error"])))
+            verdict = f"no reading within 1 % at every end; closest {best}"
+        rows.append({"key": key, "quantity": quantity, "unit": unit, "paper": list(paper),
+                     "readings": per, "verdict": verdict})
+    medians = {}
+    for reading, vals in values.items():
+        errs = []
+        for key in DECIDING_ROWS:
+            paper = next(p for k, _, _, p in PAPER_TABLE if k == key)
+            errs += relative_errors(vals[key], paper)
+        medians[reading] = float(np.median(errs))
+    passing = sorted((m, r) for r, m in medians.items() if m <= DECISION_TOLERANCE)
+    chosen = passing[0][1] if passing else None
+    drifts = {run.reading: run.trajectory.energy_drift() for run in runs}
+    # The paper's own numbers: with E constant, max T = E - min V at any sampling.
+    paper_e, paper_tmax, paper_vmin = 17.4636, 36.7360, -19.1888
+    inconsistency = paper_tmax - (paper_e - paper_vmin)
+    return {
+        "rows": rows,
+        "criterion": (f"median relative error of the four ends of the q1' and q2' ranges <= "
+                      f"{100 * DECISION_TOLERANCE:g} %; smallest median wins"),
+        "median_velocity_error": medians,
+        "chosen_reading": chosen,
+        "energy_drift": drifts,
+        "paper_energy_inconsistency_J": inconsistency,
+    }
+
+
+def _fmt(values: list[float], key: str) -> str:
+    joiner = ", " if key.startswith("q_") else " .. "
+    return joiner.join(f"{v:.4f}" for v in values)
+
+
+def section(ctx: Context) -> SectionResult:
+    """The SPEC.md section 4 table, the energy drift, and the reading that reproduces the paper."""
+    data = table(ctx)
+    ctx.chosen_reading = data["chosen_reading"]
+    readings = [r.reading for r in ctx.free_runs()]
+    lines = ["## The paper's numbers against this project's", "",
+             "The paper's Section 5 run (q = (pi/3, pi/4), q' = 0, no springs, 10 s) under each reading of its "
+             "inertia; solver DOP853, rtol 1e-10, atol 1e-12; ranges from samples every 0.5 ms.", "",
+             "| quantity | unit | paper | " + " | ".join(readings) + " | verdict |",
+             "| --- | --- | --- | " + " | ".join("---" for _ in readings) + " | --- |"]
+    for row in data["rows"]:
+        cells = []
+        for r in readings:
+            d = row["readings"][r]
+            cells.append(f"{_fmt(d['value'], row['key'])} ({d['verdict']})")
+        lines.append(f"| {row['quantity']} | {row['unit']} | {_fmt(row['paper'], row['key'])} | "
+                     + " | ".join(cells) + f" | {row['verdict']} |")
+    lines += ["", "Total-energy drift of each run, max_t |E(t) - E(0)| / max(|E(0)|, max T): "
+              + ", ".join(f"{r} {d:.2e}" for r, d in data["energy_drift"].items()) + ".", ""]
+    lines.append(f"**Criterion.** {data['criterion']}. Median errors: "
+                 + ", ".join(f"{r} {100 * m:.3g} %" for r, m in data["median_velocity_error"].items()) + ".")
+    chosen = data["chosen_reading"]
+    if chosen is None:
+        lines.append("\n**No inertia reading reproduces the paper's velocity ranges.**")
+    else:
+        run = ctx.run(f"free-{chosen}")
+        ext = extremes(run.fine)
+        departure = ode45_departure_time(run)
+        data["ode45_departure_s"] = departure
+        data["extreme_times_s"] = {k: ext[k] for k in ("v1_min_t", "v1_max_t", "v2_min_t", "v2_max_t")}
+        lines += ["", f"**The {chosen} reading reproduces the paper: {inertia_label(chosen)}, not the printed "
+                  f"I = 1.0 kg m^2.** Where its velocity extremes occur:", ""]
+        paper = {k: p for k, _, _, p in PAPER_TABLE}
+        lines += ["| end | paper [rad/s] | this project [rad/s] | error | reached at t [s] |", "| --- | --- | --- | --- | --- |"]
+        for key, idx, name in (("v1_range", 0, "v1_min"), ("v1_range", 1, "v1_max"),
+                               ("v2_range", 0, "v2_min"), ("v2_range", 1, "v2_max")):
+            ours, theirs = ext[name], paper[key][idx]
+            lines.append(f"| {name.replace('v', 'q').replace('_', chr(39) + ' ')} | {theirs:.4f} | {ours:.4f} | "
+                         f"{100 * abs(ours - theirs) / abs(theirs):.2g} % | {ext[name + '_t']:.3f} |")
+        lines.append("")
+        lines.append(
+            "A run at MATLAB ode45's default tolerances (RK45, rtol 1e-3, atol 1e-6) parts from the accurate one "
+            f"by {DEPARTURE} rad at t = " + ("never within 10" if departure is None else f"{departure:.2f}")
+            + " s: extremes reached before then are comparable, later ones are not (the paper used MATLAB; "
+            "921 = 4 x 230 + 1 samples is what ode45 outputs with its default Refine = 4 over 230 steps).")
+    lines += ["", f"The paper's own numbers are not energy-consistent: with E constant, max T = E - min V at "
+              f"every sampling, but 36.7360 - (17.4636 + 19.1888) = {data['paper_energy_inconsistency_J']:.4f} J, "
+              "so its total energy was not constant to the printed digits."]
+    return SectionResult("\n".join(lines) + "\n", data, [])
+
+
+def write_report(out_dir: Path, title: str, preamble: str, results: list[tuple[str, SectionResult]],
+                 meta: dict[str, Any]) -> list[Path]:
+    """Write ``report.md`` (preamble then each section) and ``report.json``; returns both paths."""
+    md = [f"# {title}", "", preamble, ""]
+    for _, r in results:
+        md.append(r.markdown)
+    files = sorted({Path(p).name for _, r in results for p in r.files} | {"report.md", "report.json"})
+    doc = {"meta": meta, "sections": {key: r.data for key, r in results}, "files": files}
+    md_path = write_text(out_dir / "report.md", "\n".join(md))
+    json_path = write_text(out_dir / "report.json", json.dumps(_jsonable(doc), indent=2, allow_nan=False) + "\n")
+    return [md_path, json_path]
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        f = float(x)
+        return f if math.isfinite(f) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, Path):
+        return x.name
+    return x
