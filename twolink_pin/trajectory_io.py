@@ -190,6 +190,15 @@ def _save_npz(trajectory: Trajectory, path: Path) -> None:
 
 def _load_npz(path: Path) -> Trajectory:
     try:
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+    except FileNotFoundError as err:
+        raise _bad(path, "no such file") from err
+    except OSError as err:
+        raise _bad(path, f"cannot be read ({err.strerror or err})") from err
+    if magic != b"PK\x03\x04":
+        raise _bad(path, "is not a readable .npz archive (no zip header)")
+    try:
         with np.load(path, allow_pickle=False) as data:
             names = set(data.files)
             needed = {"t", "metadata"} | {n for n, _ in JOINT_QUANTITIES} | {n for n, _, _ in SCALAR_QUANTITIES}
