@@ -12,6 +12,7 @@ three are compared; a contender that ends elsewhere is reported, not timed.
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 
@@ -104,11 +105,12 @@ def _measure(arm, mj: MujocoRollout, b: int, steps: int, threads: int, repeats: 
     q0, v0 = _initial_states(b)
     contenders = _contenders(arm, mj, threads)
     finals = {}
-    rates: dict[str, float | None] = {}
-    for name in engines:
-        seconds, final = wall(lambda fn=contenders[name]: fn(q0, v0, steps), repeats=repeats)
-        finals[name] = final
-        rates[name] = b * steps / seconds
+    times: dict[str, list[float]] = {name: [] for name in engines}
+    for _ in range(repeats):  # interleaved, so that a change of the machine's load hits every contender
+        for name in engines:
+            seconds, finals[name] = wall(lambda fn=contenders[name]: fn(q0, v0, steps), repeats=1)
+            times[name].append(seconds)
+    rates: dict[str, float | None] = {name: b * steps / statistics.median(times[name]) for name in engines}
     base = finals["mujoco rollout"] if "mujoco rollout" in finals else next(iter(finals.values()))
     scale = max(1.0, float(np.max(np.abs(base[1]))))
     disagreement = {}
@@ -128,7 +130,8 @@ def run_throughput(*, quick: bool) -> dict[str, object]:
     threads = default_threads()
     sizes = (1, 100, 2000) if quick else (1, 10, 100, 1000, 2000, 10_000, 100_000)
     try:
-        rows = [_measure(arm, mj, b, _steps(b, quick), threads, 3 if (quick or b <= 10_000) else 1) for b in sizes]
+        rows = [_measure(arm, mj, b, _steps(b, quick), threads, 5 if b == 2000 else 3 if b <= 10_000 else 1)
+                for b in sizes]
     finally:
         mj.close()
     return {"arm": "two-link", "integrator": "rk4", "dt": DT, "threads": threads, "rows": rows}

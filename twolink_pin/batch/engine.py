@@ -201,10 +201,16 @@ def simulate_batch(
 
     accel = engine.acceleration
     if engine.has_damping:
-        d = arm.damping.copy()
+        damped = [(j, float(dj)) for j, dj in enumerate(arm.damping) if dj != 0.0]
 
         def rates(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-            return accel(q, v), (v * v * d).sum(axis=1)  # row by row: independent of the chunk
+            # v^T D v [W], joint by joint: row by row (independent of the chunk) and ~8x
+            # faster than a reduction along the short last axis
+            j0, d0 = damped[0]
+            power = d0 * (v[:, j0] * v[:, j0])
+            for j, dj in damped[1:]:
+                power += dj * (v[:, j] * v[:, j])
+            return accel(q, v), power
     else:
 
         def rates(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
