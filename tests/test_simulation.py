@@ -108,6 +108,17 @@ def test_arms_with_springs_rest_angles_and_damping_match_the_closed_form(rng):
         assert np.max(np.abs(tr.v - v)) < 1e-6 * max(1.0, np.max(np.abs(v)))
 
 
+def test_sampled_accelerations_and_energies_are_the_arms():
+    arm = load_arm(TwoLinkParameters.paper("point-mass"), springs=[Spring(4.0, 0.5), Spring(1.0, -0.3)],
+                   damping=[0.2, 0.1])
+    tau = lambda t, q, v: np.array([np.cos(t), 0.5])  # noqa: E731
+    tr = simulate(arm, Q0, (0, 0), 1.0, samples=21, torque=tau)
+    for i in range(len(tr)):
+        assert np.allclose(tr.a[i], arm.forward_dynamics(tr.q[i], tr.v[i], tr.tau[i]), rtol=1e-13, atol=1e-12)
+        e = arm.energy(tr.q[i], tr.v[i])
+        assert [x[i] for x in tr.energy] == pytest.approx(list(e), rel=1e-13, abs=1e-13)
+
+
 def test_samples_are_evenly_spaced_and_include_both_ends():
     tr = simulate(load_arm(TwoLinkParameters.paper()), Q0, (0, 0), 10.0, samples=921)
     assert np.array_equal(tr.t, np.linspace(0.0, 10.0, 921))

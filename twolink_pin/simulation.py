@@ -258,18 +258,24 @@ def _assemble(
     q, v = x[:, :nv], x[:, nv : 2 * nv]
     tau = np.zeros_like(q)
     a = np.zeros_like(q)
-    kinetic, gravity, spring = (np.zeros(len(t)) for _ in range(3))
+    kinetic, gravity = np.zeros(len(t)), np.zeros(len(t))
+    for i in range(len(t) if torque is not None else 0):
+        tau[i] = np.asarray(torque(float(t[i]), q[i].copy(), v[i].copy()), dtype=float)
+        if not np.all(np.isfinite(tau[i])):
+            raise SimulationError(
+                f"torque(t, q, v) returned a non-finite tau at the sample t = {t[i]:.9g} s: {tau[i].tolist()}",
+                time=float(t[i]), quantity="tau",
+            )
+    # The same quantities as Arm.forward_dynamics and Arm.energy (tests hold them equal),
+    # called on Pinocchio directly: the states are already checked finite, and the per-call
+    # argument checks would cost more than the integration on finely sampled runs.
+    model, data = arm.model, arm.model.createData()
+    k, q_rest, d = arm.stiffness, arm.rest_angles, arm.damping
     for i in range(len(t)):
-        if torque is not None:
-            tau[i] = np.asarray(torque(float(t[i]), q[i].copy(), v[i].copy()), dtype=float)
-            if not np.all(np.isfinite(tau[i])):
-                raise SimulationError(
-                    f"torque(t, q, v) returned a non-finite tau at the sample t = {t[i]:.9g} s: {tau[i].tolist()}",
-                    time=float(t[i]), quantity="tau",
-                )
-        a[i] = arm.forward_dynamics(q[i], v[i], tau[i])
-        e = arm.energy(q[i], v[i])
-        kinetic[i], gravity[i], spring[i] = e.kinetic, e.gravity, e.spring
+        a[i] = pin.aba(model, data, q[i], v[i], tau[i] - k * (q[i] - q_rest) - d * v[i])
+        kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
+        gravity[i] = pin.computePotentialEnergy(model, data, q[i])
+    spring = 0.5 * np.sum(k * (q - q_rest) ** 2, axis=1)
     energy = Energy(kinetic, gravity, spring, kinetic + gravity + spring)
     return Trajectory(
         t=t, q=q, v=v, a=a, tau=tau, energy=energy,

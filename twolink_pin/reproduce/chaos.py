@@ -9,8 +9,8 @@ run (Benettin's method): a tangent vector :math:`\delta x = (\delta q, \delta v)
     \dot{\delta q} = \delta v, \qquad
     \dot{\delta v} = \frac{\partial a}{\partial q}\,\delta q + \frac{\partial a}{\partial v}\,\delta v
 
-with the Jacobians from :meth:`Arm.forward_dynamics_derivatives` (Pinocchio's ABA
-derivatives); it is renormalised every :data:`RENORMALISE` seconds and
+with the Jacobians of :meth:`Arm.forward_dynamics_derivatives` (Pinocchio's ABA
+derivatives, see :func:`variational_rhs`); it is renormalised every :data:`RENORMALISE` seconds and
 :math:`\lambda = \frac{1}{T}\sum_k \ln\|\delta x(t_k)\|`.  An error :math:`\delta_0`
 grows to :math:`\Delta` in about :math:`t_h = \ln(\Delta/\delta_0)/\lambda`.
 """
@@ -18,10 +18,12 @@ grows to :math:`\Delta` in about :math:`t_h = \ln(\Delta/\delta_0)/\lambda`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import scipy.integrate
 
 from ..arm import Arm
@@ -47,13 +49,7 @@ def largest_lyapunov_exponent(
     estimate ``(1/t_k) sum ln ||dx||`` at each renormalisation time ``t_k`` [s].
     """
     nv = arm.nv
-
-    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
-        q, v, dq, dv = y[:nv], y[nv:2 * nv], y[2 * nv:3 * nv], y[3 * nv:]
-        a = arm.forward_dynamics(q, v)
-        a_q, a_v, _ = arm.forward_dynamics_derivatives(q, v)
-        return np.concatenate([v, a, dv, a_q @ dq + a_v @ dv])
-
+    rhs = variational_rhs(arm)
     rng = np.random.default_rng(seed)
     d = rng.normal(size=2 * nv)
     d /= np.linalg.norm(d)
@@ -74,6 +70,30 @@ def largest_lyapunov_exponent(
         d = d / norm
         running.append(log_sum / t1)
     return running[-1], edges[1:], np.array(running)
+
+
+def variational_rhs(arm: Arm) -> Callable[[float, np.ndarray], np.ndarray]:
+    """Right-hand side of the state and one tangent vector, ``y = [q, v, dq, dv]``, shape ``(4 nv,)``.
+
+    The same quantities as :meth:`Arm.forward_dynamics` and
+    :meth:`Arm.forward_dynamics_derivatives` (ABA and its derivatives at the total joint
+    torque ``-K (q - q0) - D v``, then the passive terms' chain rule), from one Pinocchio
+    call per evaluation and without the per-call argument checks, which would dominate
+    the cost of this inner loop.
+    """
+    nv = arm.nv
+    model, data = arm.model, arm.model.createData()
+    k, rest, d = arm.stiffness, arm.rest_angles, arm.damping
+
+    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+        q, v, dq, dv = y[:nv], y[nv:2 * nv], y[2 * nv:3 * nv], y[3 * nv:]
+        a_q, a_v, m_inv = pin.computeABADerivatives(model, data, q, v, -k * (q - rest) - d * v)
+        m_inv = np.triu(m_inv) + np.triu(m_inv, 1).T
+        jac_q = a_q - m_inv * k[np.newaxis, :]
+        jac_v = a_v - m_inv * d[np.newaxis, :]
+        return np.concatenate([v, data.ddq, dv, jac_q @ dq + jac_v @ dv])
+
+    return rhs
 
 
 def horizon(lam: float, initial_error: float, tolerated: float = HORIZON_ERROR) -> float:
