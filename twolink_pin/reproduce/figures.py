@@ -92,13 +92,14 @@ def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True) -> list[
     tr = run.trajectory
     files = []
     springs = run.kind != "free"
+    tag = "as the paper's Fig. {}, springs attached" if springs else "paper's Fig. {}"
 
     fig, (ax,) = new_figure()
     plot_angles(ax, tr)
     if paper_marks:
-        ax.plot([tr.t[-1]] * 2, PAPER["q_final"], "kx", ms=9, mew=2, label="paper's final q1, q2")
+        ax.plot([tr.t[-1]] * 2, PAPER["q_final"], "kx", ms=9, mew=2, label="paper's final q1, q2", clip_on=False)
     time_axis(ax, tr)
-    fig.suptitle(f"Angular positions of link 1 and link 2 (paper's Fig. 2)\n{run.label}", fontsize="medium")
+    fig.suptitle(f"Angular positions of link 1 and link 2 ({tag.format(2)})\n{run.label}", fontsize="medium")
     legend(ax)
     files.append(save_figure(fig, out_dir / f"fig2_angles_{run.name}.png"))
 
@@ -110,7 +111,7 @@ def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True) -> list[
                 ax.axhline(value, color=JOINT_COLOURS[i], ls=":", lw=1.2,
                            label=f"paper's q{i + 1}' range" if j == 0 else None)
     time_axis(ax, tr)
-    fig.suptitle(f"Velocities of link 1 and link 2 (paper's Fig. 3)\n{run.label}", fontsize="medium")
+    fig.suptitle(f"Velocities of link 1 and link 2 ({tag.format(3)})\n{run.label}", fontsize="medium")
     legend(ax, ncol=4)
     files.append(save_figure(fig, out_dir / f"fig3_velocities_{run.name}.png"))
 
@@ -121,7 +122,7 @@ def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True) -> list[
         ax.axhline(PAPER["gravity_range"][0], color=ENERGY_COLOURS["potential"], ls=":", lw=1.2,
                    label="paper's min V")
     time_axis(ax, tr)
-    fig.suptitle(f"Total, kinetic and potential energy (paper's Fig. 4)\n{run.label}", fontsize="medium")
+    fig.suptitle(f"Total, kinetic and potential energy ({tag.format(4)})\n{run.label}", fontsize="medium")
     legend(ax, ncol=3)
     files.append(save_figure(fig, out_dir / f"fig4_energies_{run.name}.png"))
     return files
