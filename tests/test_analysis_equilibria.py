@@ -10,7 +10,13 @@ import pytest
 
 from twolink_pin import PhysicsWarning, StateError, TwoLinkParameters, load_arm
 from twolink_pin import closed_form as cf
-from twolink_pin.analysis import classify, find_equilibria, holding_torque, potential_hessian, static_residual
+from twolink_pin.analysis import (
+    classify,
+    find_equilibria,
+    holding_torque,
+    potential_hessian,
+    static_residual,
+)
 from twolink_pin.parameters import Spring
 from twolink_pin.shipped import PAPER_SPRINGS
 

@@ -178,7 +178,7 @@ def test_accurate_step_meets_its_accuracy_over_one_period():
     w0 = np.linalg.solve(vec, x0)[j]
     period = 2 * math.pi / abs(lam[j])
     for h, ok in ((advice.accurate_step, True), (2 * advice.accurate_step, False)):
-        steps = int(round(period / h))
+        steps = round(period / h)
         h = period / steps  # land exactly on one period
         w = np.linalg.solve(vec, _rk4_linear(a, x0, h, steps))[j]
         err = abs(w / (w0 * np.exp(lam[j] * period)) - 1)  # modal coordinate against the exact solution

@@ -9,7 +9,14 @@ import pytest
 
 from twolink_pin import StateError, TwoLinkParameters, load_arm
 from twolink_pin import closed_form as cf
-from twolink_pin.analysis import compare_torques, from_trajectory, pose_grid, quintic, sinusoid, torque_profile
+from twolink_pin.analysis import (
+    compare_torques,
+    from_trajectory,
+    pose_grid,
+    quintic,
+    sinusoid,
+    torque_profile,
+)
 from twolink_pin.analysis.torques import positive_part_integral
 from twolink_pin.shipped import PAPER_SPRINGS
 from twolink_pin.simulation import simulate

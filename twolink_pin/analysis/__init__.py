@@ -13,7 +13,12 @@ from .modes import ModalAnalysis, Mode, modal_analysis
 from .motions import Motion, from_trajectory, pose_grid, poses, quintic, sinusoid
 from .spring_design import SpringDesign, design_springs
 from .statics import HoldingTorque, holding_torque, potential_hessian, static_residual
-from .time_step import TimeStepAdvice, check_time_step, rk4_stability_radius, time_step_advice
+from .time_step import (
+    TimeStepAdvice,
+    check_time_step,
+    rk4_stability_radius,
+    time_step_advice,
+)
 from .torques import TorqueComparison, TorqueProfile, compare_torques, torque_profile
 
 __all__ = [

@@ -103,12 +103,12 @@ def starting_points(box: FloatArray, spacing: float = DEFAULT_SPACING,
     A full grid with at most ``spacing`` [rad] between neighbours when it has at most
     ``max_starts`` points; otherwise ``max_starts`` scrambled Sobol points (seeded).
     """
-    counts = [max(2, int(math.ceil((hi - lo) / spacing)) + 1) for lo, hi in box]
+    counts = [max(2, math.ceil((hi - lo) / spacing) + 1) for lo, hi in box]
     if math.prod(counts) <= max_starts:
         axes = [np.linspace(lo, hi, n) for (lo, hi), n in zip(box, counts)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(box))
     sampler = scipy.stats.qmc.Sobol(d=len(box), scramble=True, seed=seed)
-    unit = sampler.random(2 ** int(math.ceil(math.log2(max_starts))))[:max_starts]
+    unit = sampler.random(2 ** math.ceil(math.log2(max_starts)))[:max_starts]
     return scipy.stats.qmc.scale(unit, box[:, 0], box[:, 1])
 
 

@@ -43,7 +43,7 @@ def mode_trajectory(arm: Arm, analysis: ModalAnalysis, *, amplitude: float = 0.3
     t0 = 0.0
     w = 2 * np.pi / display_period
     for k, mode in enumerate(analysis.modes):
-        n = max(2, int(round(cycles * display_period * fps)) + 1)
+        n = max(2, round(cycles * display_period * fps) + 1)
         s = np.linspace(0.0, cycles * display_period, n)
         if k > 0 and pause <= 0:
             s = s[1:]  # the previous segment ended at this instant, at the same pose
@@ -57,7 +57,7 @@ def mode_trajectory(arm: Arm, analysis: ModalAnalysis, *, amplitude: float = 0.3
                          "damping_ratio": mode.damping_ratio, "shape": mode.shape.tolist()})
         t0 += s[-1]
         if pause > 0 and k < len(analysis.modes) - 1:
-            m = max(2, int(round(pause * fps)))
+            m = max(2, round(pause * fps))
             rest = np.arange(1, m) * (pause / m)  # strictly inside the pause: no repeated instants
             ts.append(t0 + rest)
             qs.append(np.tile(analysis.q, (m - 1, 1)))

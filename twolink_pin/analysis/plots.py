@@ -106,8 +106,8 @@ def plot_modes(arm: Arm, analysis: ModalAnalysis, path: str | os.PathLike, ampli
     every = np.vstack([pts for mode_pts in drawn for _, pts in mode_pts])
     centre = 0.5 * (every.min(axis=0) + every.max(axis=0))
     half = 0.55 * max(float(np.max(every.max(axis=0) - every.min(axis=0))), 1e-3)
-    styles = {0.0: dict(color="0.2", lw=3), 1.0: dict(color="tab:blue", lw=2, alpha=0.8),
-              -1.0: dict(color="tab:orange", lw=2, alpha=0.8)}
+    styles = {0.0: {"color": "0.2", "lw": 3}, 1.0: {"color": "tab:blue", "lw": 2, "alpha": 0.8},
+              -1.0: {"color": "tab:orange", "lw": 2, "alpha": 0.8}}
     for ax, mode, mode_pts in zip(axes[0], analysis.modes, drawn):
         for sign, pts in mode_pts:
             ax.plot(pts[:, 0], pts[:, 2], "-o", ms=4, **styles[sign])

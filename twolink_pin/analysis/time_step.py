@@ -131,7 +131,7 @@ def advice_from_eigenvalues(eigenvalues: ArrayLike, accuracy: float = 1e-3,
         if _period_error(upper, z) <= accuracy:
             h = upper
         else:
-            h = scipy.optimize.brentq(lambda s: math.log(max(_period_error(s, z), 1e-300) / accuracy), lo, upper,
+            h = scipy.optimize.brentq(lambda s, z=z: math.log(max(_period_error(s, z), 1e-300) / accuracy), lo, upper,
                                       xtol=1e-14 * upper)
         accurate = min(accurate, h)
     fastest = float(np.max(np.abs(lam)) / (2 * math.pi)) if lam.size else 0.0

@@ -40,16 +40,17 @@ def report_warnings(handler: Callable[[argparse.Namespace], int]) -> Callable[[a
 
     @functools.wraps(handler)
     def wrapped(args: argparse.Namespace) -> int:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", TwoLinkWarning)
-            try:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", TwoLinkWarning)
                 return handler(args)
-            finally:
-                for w in caught:
-                    if issubclass(w.category, TwoLinkWarning):
-                        print(f"warning: {w.message}", file=sys.stderr)
-                    else:
-                        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        finally:
+            # outside the recording context: re-issued warnings must not land in `caught`
+            for w in caught:
+                if issubclass(w.category, TwoLinkWarning):
+                    print(f"warning: {w.message}", file=sys.stderr)
+                else:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
     return wrapped
 

@@ -3,9 +3,20 @@
 from __future__ import annotations
 
 import argparse
+
 import numpy as np
 
-from ._analysis import add_common, report_warnings, arm_header, fmt_vec, intervals, load, number, vector, write_json
+from ._analysis import (
+    add_common,
+    arm_header,
+    fmt_vec,
+    intervals,
+    load,
+    number,
+    report_warnings,
+    vector,
+    write_json,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

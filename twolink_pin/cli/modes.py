@@ -6,7 +6,16 @@ import argparse
 
 import numpy as np
 
-from ._analysis import add_common, report_warnings, arm_header, fmt_vec, load, number, vector, write_json
+from ._analysis import (
+    add_common,
+    arm_header,
+    fmt_vec,
+    load,
+    number,
+    report_warnings,
+    vector,
+    write_json,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from ._analysis import MOTION_HELP, add_common, arm_header, load, parse_motion, report_warnings, write_json
+from ._analysis import (
+    MOTION_HELP,
+    add_common,
+    arm_header,
+    load,
+    parse_motion,
+    report_warnings,
+    write_json,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

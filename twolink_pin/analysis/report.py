@@ -1,0 +1,168 @@
+"""The ``twolink reproduce`` section on the spring-attached paper arm: its equilibria,
+its modes, and the springs that would best balance it.
+
+:func:`spring_arm_section` computes everything from the library (nothing is hard-coded),
+writes its figures into a folder, and returns ``(markdown, data, files)`` for the report.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..loading import load_arm
+from ..parameters import TwoLinkParameters
+from ..shipped import PAPER_SPRINGS
+from .equilibria import find_equilibria
+from .modes import modal_analysis
+from .motions import pose_grid, quintic
+from .spring_design import design_springs
+from .time_step import time_step_advice
+
+#: The CLI source and overrides that give the same arm as this section.
+CLI_ARM = "paper --spring joint1=40:1.5707963267948966 --spring joint2=15:0"
+SEARCH_BOX = ((-2 * math.pi, 2 * math.pi), (-2 * math.pi, 2 * math.pi))
+POSES = ((0.0, math.pi, 13), (-math.pi / 2, math.pi / 2, 13))
+MOVE = ((math.pi / 3, math.pi / 4), (math.pi / 2, 0.0), 2.0)
+
+
+def _v(x: Any, spec: str = ".4g") -> str:
+    return "(" + ", ".join(format(0.0 if abs(float(v)) < 1e-12 else float(v), spec) for v in np.atleast_1d(x)) + ")"
+
+
+def _verdict(designs: dict) -> str:
+    """What the numbers say about the paper's springs against none and the optimum."""
+    worse = [n for n, d in designs.items() if d.references["paper springs"].rms_total > d.references["no springs"].rms_total]
+    paper_k = np.array([s.stiffness for s in PAPER_SPRINGS])
+    softer = all(np.all(d.stiffness < paper_k) for d in designs.values())
+    out = []
+    if len(worse) == len(designs):
+        out.append("On both tasks the paper's springs (chosen to make the upright pose stable) make the motors "
+                   "work harder than no springs at all.")
+    elif worse:
+        out.append(f"The paper's springs cost more motor torque than no springs on: {', '.join(worse)}.")
+    if softer:
+        out.append("The optimal springs are softer than the paper's on every joint.")
+    return " ".join(out)
+
+
+def spring_arm_section(out_dir: str | os.PathLike, reading: str = "printed") -> tuple[str, dict, list[Path]]:
+    """Equilibria, modes and optimal springs of the paper's arm with :data:`PAPER_SPRINGS`.
+
+    Args:
+        out_dir: Folder for the figures (created if needed).
+        reading: Inertia reading of :meth:`TwoLinkParameters.paper`.
+
+    Returns:
+        ``(markdown, data, files)``: a markdown section (level-2 heading), a JSON-ready
+        dict of every number in it, and the paths of the figures written.
+    """
+    from .plots import plot_modes, plot_potential, plot_torques
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    arm = load_arm(TwoLinkParameters.paper(reading), springs=PAPER_SPRINGS)  # type: ignore[arg-type]
+    free = load_arm(TwoLinkParameters.paper(reading))  # type: ignore[arg-type]
+    src = CLI_ARM if reading == "printed" else CLI_ARM.replace("paper", f"paper:{reading}", 1)
+    files: list[Path] = []
+
+    box = np.array(SEARCH_BOX)
+    equilibria = find_equilibria(arm, box)
+    eq_free = find_equilibria(free, box)
+    files.append(plot_potential(arm, box, equilibria, out / "spring_arm_equilibria.png"))  # type: ignore[arg-type]
+
+    stable = [e for e in equilibria if e.stable]
+    rest = stable[0].q if stable else equilibria[0].q
+    modes = modal_analysis(arm, rest)
+    advice = time_step_advice(arm, rest)
+    hanging = min((e.q for e in eq_free if e.stable), key=lambda q: float(np.linalg.norm(q)))
+    modes_free = modal_analysis(free, hanging)
+    files.append(plot_modes(arm, modes, out / "spring_arm_modes.png"))
+
+    poses = pose_grid([p[:2] for p in POSES], [p[2] for p in POSES])
+    move = quintic(MOVE[0], MOVE[1], MOVE[2], samples=401)
+    designs = {"poses": design_springs(arm, poses), "move": design_springs(arm, move)}
+    for name, d in designs.items():
+        profiles = list(d.references.values())[:2] + [d.optimal]
+        files.append(plot_torques(profiles, out / f"spring_design_{name}.png", arm.joint_names,
+                                  "Motor torque: no springs, the paper's springs, optimal springs"))
+
+    k = ", ".join(f"{s.stiffness:g}" for s in PAPER_SPRINGS)
+    q0 = ", ".join(f"{s.rest_angle:.4g}" for s in PAPER_SPRINGS)
+    md = [
+        "## The spring-attached arm: equilibria, modes, and the springs that balance it best",
+        "",
+        (f"The paper's arm ({reading} inertia) with the springs of the spring-attached runs: k = ({k}) N m/rad, "
+         f"rest angles ({q0}) rad."),
+        "",
+        f"### Equilibria in [-2 pi, 2 pi]^2: {len(equilibria)} ({len(stable)} stable)",
+        "",
+        f"`twolink equilibria {src} '--range=-2*pi:2*pi'`",
+        "",
+        "| q [rad] | q [deg] | kind | Hessian eigenvalues [N m/rad] | residual [N m] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for e in equilibria:
+        md.append(f"| {_v(e.q, '.6f')} | {_v(np.degrees(e.q), '.2f')} | {e.kind} | {_v(e.eigenvalues)} | "
+                  f"{e.residual:.1e} |")
+    md += [
+        "",
+        f"Without springs the same box holds {len(eq_free)} equilibria, {sum(e.stable for e in eq_free)} of them "
+        "stable (hanging straight down, 2 pi apart); with the springs "
+        + ("the upright pose is the only one, and it is stable." if len(equilibria) == 1 and stable else
+           f"there are {len(equilibria)}, {len(stable)} stable."),
+        "",
+        f"### Modes about q = {_v(rest)} rad",
+        "",
+        f"`twolink modes {src}`",
+        "",
+        "| mode | natural frequency [Hz] | damping ratio | shape (joint1, joint2) |",
+        "| --- | --- | --- | --- |",
+    ]
+    for i, m in enumerate(modes.modes):
+        md.append(f"| {i + 1} | {m.frequency_hz:.5g} | {m.damping_ratio:.3g} | {_v(m.shape, '+.4f')} |")
+    md += [
+        "",
+        f"For comparison, the free arm hanging at {_v(hanging)} rad: "
+        + ", ".join(f"{m.frequency_hz:.4g} Hz" for m in modes_free.modes) + ". "
+        f"Fixed-step RK4 on the spring arm is stable up to dt = {advice.max_stable_step:.4g} s and errs by "
+        f"{advice.accuracy:g} per period at dt = {advice.accurate_step:.4g} s.",
+        "",
+        "### The springs that minimise the RMS motor torque",
+        "",
+    ]
+    cases = {
+        "poses": ("holding a grid of poses (gravity balancing): q1 in [0, pi], q2 in [-pi/2, pi/2], 13 x 13",
+                  f"`twolink design-springs {src} --motion poses:0:pi:13,-pi/2:pi/2:13`"),
+        "move": ("a 2 s quintic move from the paper's initial pose (pi/3, pi/4) to upright (pi/2, 0)",
+                 f"`twolink design-springs {src} --motion quintic:pi/3,pi/4:pi/2,0:2`"),
+    }
+    md += [("| motion | optimal k [N m/rad] | optimal q0 [rad] | RMS torque [N m]: none / paper / optimal | "
+            "saving vs none | saving vs paper |"), "| --- | --- | --- | --- | --- | --- |"]
+    for name, d in designs.items():
+        none, paper = d.references["no springs"].rms_total, d.references["paper springs"].rms_total
+        md.append(f"| {cases[name][0]} | {_v(d.stiffness)} | {_v(d.rest_angles)} | {none:.4g} / {paper:.4g} / "
+                  f"{d.optimal.rms_total:.4g} | {100 * d.saving('no springs'):.1f} % | "
+                  f"{100 * d.saving('paper springs'):.1f} % |")
+    md += [""] + [f"- {cases[n][0]}: {cases[n][1]}" for n in designs] + [
+        "",
+        "RMS torque is over both joints (square root of the summed mean squares). " + _verdict(designs),
+        "",
+    ] + [f"![{p.stem}]({p.name})" for p in files] + [""]
+
+    data = {
+        "arm": {"reading": reading, "springs": [{"stiffness": s.stiffness, "rest_angle": s.rest_angle}
+                                                for s in PAPER_SPRINGS]},
+        "equilibria": {"box": box.tolist(), "found": [e.to_dict() for e in equilibria],
+                       "without_springs": len(eq_free)},
+        "modes": modes.to_dict(), "modes_free_hanging": modes_free.to_dict(), "time_step": advice.to_dict(),
+        "spring_design": {name: dict(d.to_dict(), motion=cases[name][0], command=cases[name][1])
+                          for name, d in designs.items()},
+        "commands": {"equilibria": f"twolink equilibria {src} '--range=-2*pi:2*pi'", "modes": f"twolink modes {src}",
+                     **{f"design_{n}": cases[n][1].strip("`") for n in designs}},
+    }
+    return "\n".join(md), data, files
