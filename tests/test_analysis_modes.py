@@ -200,3 +200,21 @@ def test_check_time_step_warns_only_when_too_coarse():
         check_time_step(arm, 0.0)
     with pytest.raises(StateError, match=r"q must have shape \(2,\) or \(B, 2\)"):
         check_time_step(arm, 1e-3, np.zeros((3, 3)))
+
+
+def test_damping_ratio_matches_the_decay_of_a_simulated_oscillation():
+    # non-proportional damping on the two-link arm: the decay rate -Re(lambda) of the slow
+    # mode is read off the peaks of a simulated free oscillation started on its shape
+    arm = load_arm(PAPER, springs=PAPER_SPRINGS, damping=[0.4, 0.05])
+    ma = modal_analysis(arm, UPRIGHT)
+    mode = ma.modes[0]
+    sigma = -mode.eigenvalue.real
+    t_final = 12 / mode.damped_frequency_hz
+    run = simulate(arm, UPRIGHT + 1e-4 * mode.shape, [0.0, 0.0], t_final, samples=4001)
+    x = run.q[:, 1] - UPRIGHT[1]
+    # the fast mode (excited a little because the damping couples the modes) decays faster; skip 3 periods
+    settled = run.t > 3 / mode.damped_frequency_hz
+    peaks = [i for i in range(1, len(x) - 1) if x[i] > x[i - 1] and x[i] >= x[i + 1] and settled[i]]
+    slope = np.polyfit(run.t[peaks], np.log(x[peaks]), 1)[0]
+    assert -slope == pytest.approx(sigma, rel=5e-3)
+    assert mode.damping_ratio == pytest.approx(sigma / abs(mode.eigenvalue))
