@@ -153,6 +153,14 @@ def section(ctx: Context) -> SectionResult:
                      + " | ".join(cells) + f" | {row['verdict']} |")
     lines += ["", "Total-energy drift of each run, max_t |E(t) - E(0)| / max(|E(0)|, max T): "
               + ", ".join(f"{r} {d:.2e}" for r, d in data["energy_drift"].items()) + ".", ""]
+    p = ctx.free_runs()[0].arm.parameters
+    v_floor = -(p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) * p.g  # [J], both links hanging down
+    energy_worst = max(max(d["relative_error"]) for row in data["rows"] if row["key"] in ("kinetic_range", "gravity_range")
+                       for d in row["readings"].values())
+    lines.append(f"The energy ranges do not decide: whatever the inertia, T <= E(0) - min V and V >= {v_floor:.4g} J "
+                 f"(both links hanging straight down), so every reading lands within {100 * energy_worst:.2g} % of "
+                 "the paper's.")
+    lines.append("")
     lines.append(f"**Criterion.** {data['criterion']}. Median errors: "
                  + ", ".join(f"{r} {100 * m:.3g} %" for r, m in data["median_velocity_error"].items()) + ".")
     chosen = data["chosen_reading"]
