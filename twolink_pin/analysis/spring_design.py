@@ -195,7 +195,7 @@ def design_springs(
     refs: dict[str, TorqueProfile] = {"no springs": profile_from_torque(motion, base, "no springs")}
     if arm.nv == 2:
         refs["paper springs"] = with_springs(PAPER_SPRINGS, "paper springs")
-    if np.any(arm.stiffness > 0):
+    if np.any(arm.stiffness > 0) and tuple(arm.springs) != tuple(PAPER_SPRINGS[: arm.nv]):
         refs["arm's springs"] = with_springs(arm.springs, "arm's springs")
     for label, set_ in (references or {}).items():
         if len(set_) != arm.nv:

@@ -218,4 +218,5 @@ def arm_header(arm: Arm) -> list[str]:
 
 
 def fmt_vec(x: Any, spec: str = ".4g") -> str:
-    return "(" + ", ".join(format(float(v), spec) for v in np.atleast_1d(x)) + ")"
+    """``(a, b, ...)`` with rounding noise (``|x| < 1e-12``) shown as 0."""
+    return "(" + ", ".join(format(0.0 if abs(float(v)) < 1e-12 else float(v), spec) for v in np.atleast_1d(x)) + ")"

@@ -58,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     lines = arm_header(arm)
     lines.append("box      " + " x ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in box) + " rad"
                  + ("" if tau is None else f"; constant torque {fmt_vec(tau)} N m"))
-    lines.append(f"found    {len(found)} equilibria ({sum(e.stable for e in found)} stable), lowest potential first")
+    noun = "equilibrium" if len(found) == 1 else "equilibria"
+    lines.append(f"found    {len(found)} {noun} ({sum(e.stable for e in found)} stable), lowest potential first")
     header = (f"{'#':>3}  {'q [rad]':<26} {'q [deg]':<22} {'kind':<10} {'index':>5}  "
               f"{'Hessian eig [N m/rad]':<26} {'V [J]':>10}  {'hold w/o springs [N m]':<24} {'residual':>9}")
     lines += [header, "-" * len(header)]
