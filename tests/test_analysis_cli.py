@@ -125,3 +125,25 @@ def test_reproduce_section_reports_what_the_api_computes(tmp_path):
     for m in api.modes:
         assert f"{m.frequency_hz:.5g}" in md
     assert "twolink design-springs paper" in md and "twolink modes paper" in md
+
+
+def test_modes_view_hands_the_mode_animation_to_the_viewer(monkeypatch, capsys):
+    import twolink_pin.viz as viz
+
+    calls = []
+
+    class FakeViewer:
+        embedded = False
+
+        def close(self):
+            calls.append("closed")
+
+    def fake_play(arm, trajectory, **kwargs):
+        calls.append((arm.joint_names, trajectory.joint_names, len(trajectory), kwargs))
+        return FakeViewer()
+
+    monkeypatch.setattr(viz, "play", fake_play)
+    assert main(["modes", "paper", *SPRINGS, "--view", "--no-wait"]) == 0
+    (arm_joints, traj_joints, n, kwargs), closed = calls
+    assert arm_joints == traj_joints == ("joint1", "joint2") and n > 100
+    assert kwargs["wait"] is False and closed == "closed"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
@@ -44,6 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-wait", action="store_true", help="with --view: play without waiting for a browser")
     parser.add_argument("--timeout", type=float, default=120.0, metavar="S",
                         help="with --view: seconds to wait for a browser (default 120)")
+    parser.add_argument("--exit", action="store_true",
+                        help="with --view: exit after playing instead of keeping the embedded server up")
     parser.set_defaults(handler=run)
 
 
@@ -118,5 +121,15 @@ def run(args: argparse.Namespace) -> int:
         if args.view:
             print("playing each mode shape in turn (2 s per cycle, 3 cycles each; true frequencies above)", flush=True)
             viewer = play(arm, trajectory, loop=False, wait=not args.no_wait, timeout=args.timeout)
-            viewer.close()
+            try:
+                if viewer.embedded and not args.exit:
+                    print(f"played; the recorded animation stays at {viewer.url} (Animations panel: play, "
+                          "pause, scrub). Ctrl-C stops the server.", flush=True)
+                    try:
+                        while True:
+                            time.sleep(3600)
+                    except KeyboardInterrupt:
+                        pass
+            finally:
+                viewer.close()
     return 0
