@@ -21,6 +21,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=run)
 
 
+def report_sections() -> list:
+    """The library's report sections plus the ones of the packages built on it.
+
+    The 3D views come from the viewer package, which depends on the library (never the
+    reverse), so they are plugged in here rather than in the library's own list.
+    """
+    from ..reproduce import SECTIONS
+    from ..viz import reproduce_views
+
+    return [*SECTIONS, ("views", reproduce_views.section)]
+
+
 def run(args: argparse.Namespace) -> int:
     from ..reproduce import DEFAULT_OUT, reproduce
 
@@ -28,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"... {message}", file=sys.stderr, flush=True)
 
-    result = reproduce(args.out or DEFAULT_OUT, progress=tell)
+    result = reproduce(args.out or DEFAULT_OUT, sections=report_sections(), progress=tell)
     chosen = result.chosen_reading
     print(f"wrote {len(result.files)} files to {result.out_dir} in {result.seconds:.1f} s")
     print(f"reading that reproduces the paper: {chosen or 'none'}")
