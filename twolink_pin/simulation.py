@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Callable
 from dataclasses import asdict
 
@@ -33,6 +35,14 @@ class _NonFinite(Exception):
         self.time = time
         self.quantity = quantity
         self.value = value
+
+
+def _diagnose(t: float, x: np.ndarray, out: np.ndarray) -> None:
+    """Raise :class:`_NonFinite` naming the first non-finite quantity (if any really is)."""
+    nv = (x.size - 2) // 2
+    for name, values in (("q", x[:nv]), ("v", x[nv : 2 * nv]), ("a", out[nv : 2 * nv]), ("ledger", out[2 * nv :])):
+        if not np.all(np.isfinite(values)):
+            raise _NonFinite(t, name, np.array(values))
 
 
 def _sample_times(t_final: float, samples: int | None, t_eval: ArrayLike | None) -> np.ndarray:
@@ -153,19 +163,24 @@ def simulate(
             raise _NonFinite(t, "tau", tau)
         return tau
 
+    has_damping = bool(np.any(d != 0.0))
+
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
         q, v = x[:nv], x[nv : 2 * nv]
-        if not np.all(np.isfinite(x[: 2 * nv])):
-            raise _NonFinite(t, "q" if not np.all(np.isfinite(q)) else "v", x[: 2 * nv])
         tau = input_torque(t, q, v)
-        a = pin.aba(model, data, q, v, tau - k * (q - q_rest) - d * v)
-        if not np.all(np.isfinite(a)):
-            raise _NonFinite(t, "a", np.array(a))
+        passive = -k * (q - q_rest)
+        if has_damping:
+            passive -= d * v
+        a = pin.aba(model, data, q, v, tau + passive if torque is not None else passive)
         out = np.empty_like(x)
         out[:nv] = v
         out[nv : 2 * nv] = a
-        out[2 * nv] = float(np.dot(d * v, v))
-        out[2 * nv + 1] = float(np.dot(tau, v))
+        out[2 * nv] = float(np.dot(d * v, v)) if has_damping else 0.0
+        out[2 * nv + 1] = float(np.dot(tau, v)) if torque is not None else 0.0
+        # One sum instead of elementwise checks: NaN and inf propagate through it. A
+        # non-finite q or v (from an overflowing stage) shows up in a as well.
+        if not math.isfinite(a.sum()):
+            _diagnose(t, x, out)
         return out
 
     x0 = np.concatenate([q0, v0, [0.0, 0.0]])
