@@ -10,6 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..analysis.time_step import check_time_step
 from ..arm import Arm
 from ..energy import Energy
 from ..errors import StateError
@@ -100,6 +101,11 @@ def _progress(enabled: bool | None, total: int, label: str):  # noqa: ANN202 - a
                 leave=False)
 
 
+#: Error per period of the fastest linearised mode above which ``simulate_batch``
+#: warns that its RK4 step is too coarse (1 %: about ten steps per period).
+TIME_STEP_ACCURACY = 1e-2
+
+
 def simulate_batch(
     arm: Arm,
     q0: ArrayLike,
@@ -168,6 +174,12 @@ def simulate_batch(
         ``energy`` (``(S, B)`` arrays), ``dissipated (S, B)`` and ``finite (B,)``.  A
         motion that blows up does not stop the others: its ``finite`` entry is False.
 
+    Warns:
+        PhysicsWarning: with ``method="rk4"``, when ``dt`` exceeds the largest stable
+            RK4 step of the arm's fastest mode, or errs by more than 1 % per period of
+            it, linearised about (up to 32 of) the initial poses
+            (:func:`twolink_pin.analysis.check_time_step`).
+
     Raises:
         StateError: bad shapes, non-finite initial states, times, method, backend,
             threads, chunk size, or ``backend="closed-form"`` for an arm that is not
@@ -179,6 +191,10 @@ def simulate_batch(
         raise StateError(f"unknown method {method!r}; expected one of {', '.join(INTEGRATORS)}",
                          name="method", value=method)
     integrator = INTEGRATORS[method]
+    if method == "rk4":
+        # Warn (PhysicsWarning) when dt is too coarse for the fastest mode about the
+        # initial poses; the RK4 stability region is the one this advice knows.
+        check_time_step(arm, h, q_all, accuracy=TIME_STEP_ACCURACY)
     engine = make_backend(arm, backend, threads)
     if observe is not None and not callable(observe):
         raise StateError(f"observe must be callable as observe(t, q, v, batch_slice), got {observe!r}",
