@@ -7,7 +7,8 @@ into one folder.  A section is ``section(ctx: Context) -> (markdown, data, files
 ``ctx.runs`` lists every :class:`Run` (name, arm, trajectory) for sections that show
 them, ``ctx.results`` the data of the sections before.  One module per section:
 :mod:`.report` (the table and the reading), :mod:`.figures` (Figs. 2-4),
-:mod:`.chaos` (final angles, Lyapunov exponent), :mod:`.errata`, :mod:`.future_work`.
+:mod:`.chaos` (final angles, Lyapunov exponent), :mod:`.errata`, :mod:`.future_work`,
+:mod:`.spring_analysis` (equilibria, modes and optimal springs of the spring arm).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import TwoLinkError
-from . import chaos, errata, figures, future_work, report
+from . import chaos, errata, figures, future_work, report, spring_analysis
 from .runs import Context, Run, Section, SectionResult, free_runs
 
 #: The sections in report order: (key in report.json, function).  Add to this list (or
@@ -31,6 +32,7 @@ SECTIONS: list[tuple[str, Section]] = [
     ("chaos", chaos.section),
     ("errata", errata.section),
     ("future_work", future_work.section),
+    ("spring_analysis", spring_analysis.section),
 ]
 
 DEFAULT_OUT = "reproduce-output"
