@@ -44,7 +44,9 @@ def _png_size(path: Path) -> tuple[int, int]:
 
 def test_every_file_is_written(result, doc):
     expected = {"report.md", "report.json", "chaos_tolerance.png", "chaos_divergence.png", "chaos_lyapunov.png",
-                "errata_spring_sign.png", "compare_angles.png", "compare_velocities.png", "compare_energies.png"}
+                "errata_spring_sign.png", "compare_angles.png", "compare_velocities.png", "compare_energies.png",
+                "spring_arm_equilibria.png", "spring_arm_modes.png", "spring_design_poses.png",
+                "spring_design_move.png"}
     for name in [f"free-{r}" for r in INERTIA_READINGS] + list(SPRING_SETS):
         expected |= {f"fig2_angles_{name}.png", f"fig3_velocities_{name}.png", f"fig4_energies_{name}.png"}
     written = {p.name for p in result.out_dir.iterdir()}
@@ -189,3 +191,22 @@ def test_cli_reports_an_unusable_output_folder_in_one_line(tmp_path, capsys):
     assert main(["reproduce", "--out", str(blocker / "sub")]) != 0
     err = capsys.readouterr().err
     assert "cannot create the output folder" in err and len(err.strip().splitlines()) == 1
+
+
+def test_spring_analysis_section_matches_the_closed_form(doc):
+    # The spring arm's only equilibrium in the box is upright, where gravity and spring
+    # torques both vanish; its modes solve det(H - w^2 M) = 0 with the closed-form
+    # Hessian H = dG/dq + K and mass matrix M (slender-rod reading, chosen by the table).
+    data = doc["sections"]["spring_analysis"]
+    (eq,) = data["equilibria"]["found"]
+    np.testing.assert_allclose(eq["q"], [math.pi / 2, 0.0], atol=1e-12)
+    assert eq["kind"] == "stable"
+    p = TwoLinkParameters.paper("slender-rod")
+    q = np.array([math.pi / 2, 0.0])
+    g2 = p.m2 * p.lc2 * p.g
+    g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g
+    hessian = np.array([[g1 + g2, g2], [g2, g2]]) * -1.0 + np.diag([40.0, 15.0])  # d/dq of cos terms at q1 = pi/2
+    np.testing.assert_allclose(eq["hessian"], hessian, rtol=1e-12)
+    omega2 = np.sort(np.linalg.eigvals(np.linalg.solve(closed_form.mass_matrix(p, q), hessian)).real)
+    found = sorted(m["frequency_hz"] for m in data["modes"]["modes"])
+    np.testing.assert_allclose(found, np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
