@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .quantities import stored_arrays
-from .store import SweepStore
+from .store import SweepStore, _umask
 
 #: Values of ``component`` besides a 1-based joint/link number.
 ANY_LINK = "any"
@@ -178,6 +178,7 @@ def plot_map(
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.resolve().parent)
     os.close(fd)
     try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; the PNG is an ordinary file
         fig.savefig(tmp, dpi=dpi, format="png")
         os.replace(tmp, path)
     except BaseException:

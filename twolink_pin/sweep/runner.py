@@ -81,6 +81,11 @@ def run_chunk_task(description: dict[str, Any], index: tuple[int, ...]) -> dict[
     return compute_chunk(study, index, threads=1)
 
 
+def _warm_up() -> None:
+    """Run on each worker before the timing starts: import the library (Pinocchio included)."""
+    importlib.import_module("twolink_pin.sweep.compute")
+
+
 def _local_cluster(workers: int | None) -> Any:
     from distributed import LocalCluster
 
@@ -152,7 +157,7 @@ def run_study(
             n_workers = len(client.scheduler_info().get("workers", {}))
             description = {**study.description(), "_id": study.study_id}
             # import the library on every worker now: part of starting, not of computing
-            client.run(importlib.import_module, "twolink_pin.sweep.compute")
+            client.run(_warm_up)
             start = time.perf_counter()
             futures = {}
             for index in pending:
