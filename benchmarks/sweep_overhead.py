@@ -15,6 +15,24 @@ with the cluster's start and stop), and the 1 -> 2 worker speed-up.  The two-wor
 store is drawn as a PNG map.  Timings are wall-clock; on a shared machine they are
 noisy, so the script says what the load was.
 
+Measured on the shared 2-core development machine, 2026-12-12 (load 1-4 from other
+work, so single runs vary by +-15 %; re-run with ``--repeat 3`` on a quiet machine):
+
+=====================  ==============  ===============  ==================  ==========
+run                    direct          sweep, 1 worker  sweep, 2 workers    1 -> 2
+=====================  ==============  ===============  ==================  ==========
+512 x 512, 10 s,       83.6 s          92.6 s compute,  54.6 s compute,     1.70x
+dt 0.01 (repeat 1)     3.14e6 m-st/s   95.1 s total     58.5 s total        (1.62x)
+                                       (+10.8 %/+13.8 %)
+128 x 128, 10 s,       6.87 s          6.83 s compute,  3.41 s compute,     2.00x
+dt 0.01 (best of 3)    2.39e6 m-st/s   9.62 s total     5.16 s total        (1.87x)
+                                       (-0.5 %/+40 %)
+=====================  ==============  ===============  ==================  ==========
+
+(m-st/s: motion-steps per second; "total" includes starting and closing the local
+cluster, about 2.5 s, which dominates small studies.)  The same 512 x 512 map with
+springs, from the command line, took 48.6 s end to end on 2 workers at load 1.2.
+
 Run from the repository root::
 
     python benchmarks/sweep_overhead.py --n 512 --png docs/flip_map_paper.png
