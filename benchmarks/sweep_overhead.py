@@ -113,7 +113,7 @@ def measure(n: int, t_final: float, dt: float, inertia: str, chunk: int, springs
         last = folder / f"w{workers[-1]}.zarr"
         if png is not None:
             title = (f"first flip of either link, paper arm (I = {inertia}), "
-                     f"{'springs k = %g, %g N m/rad, ' % springs if springs else ''}{t_final:g} s, dt = {dt:g} s, "
+                     f"{f'springs k = {springs[0]:g}, {springs[1]:g} N m/rad, ' if springs else ''}{t_final:g} s, dt = {dt:g} s, "
                      f"{n} x {n}")
             plot_map(last, png, x="q1", y="q2", title=title)
             out["png"] = str(png)

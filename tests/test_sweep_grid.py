@@ -8,8 +8,22 @@ import numpy as np
 import pytest
 
 from twolink_pin import ParameterError, TwoLinkParameters, load_arm
-from twolink_pin.sweep import Grid, PointList, RandomSamples, Study, chunk_shape, grid_study, parse_axis
-from twolink_pin.sweep.grid import chunk_grid, chunk_region, parse_bounds, parse_variable, region_shape
+from twolink_pin.sweep import (
+    Grid,
+    PointList,
+    RandomSamples,
+    Study,
+    chunk_shape,
+    grid_study,
+    parse_axis,
+)
+from twolink_pin.sweep.grid import (
+    chunk_grid,
+    chunk_region,
+    parse_bounds,
+    parse_variable,
+    region_shape,
+)
 
 ARM = load_arm(TwoLinkParameters.paper())
 

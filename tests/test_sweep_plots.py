@@ -7,11 +7,11 @@ import pytest
 
 pytest.importorskip("zarr", reason="the sweep extra (zarr) is not installed")
 
-from matplotlib.image import imread  # noqa: E402
+from matplotlib.image import imread
 
-from twolink_pin import ParameterError, TwoLinkParameters, load_arm  # noqa: E402
-from twolink_pin.sweep import StoreError, SweepStore, grid_study, plot_map  # noqa: E402
-from twolink_pin.sweep.plots import _component, _grid_slice  # noqa: E402
+from twolink_pin import ParameterError, TwoLinkParameters, load_arm
+from twolink_pin.sweep import StoreError, SweepStore, grid_study, plot_map
+from twolink_pin.sweep.plots import _component, _grid_slice
 
 ARM = load_arm(TwoLinkParameters.paper())
 
@@ -66,7 +66,7 @@ def test_a_third_axis_must_be_fixed_and_the_nearest_value_is_used(tmp_path):
 
 
 def test_bad_axes_components_and_arrays_are_refused(tmp_path):
-    study, store = _store(tmp_path, ["q1=-3:3:4", "q2=-3:3:5"], keep=("flip_time", "final_state"))
+    _, store = _store(tmp_path, ["q1=-3:3:4", "q2=-3:3:5"], keep=("flip_time", "final_state"))
     with pytest.raises(ParameterError, match=r"x = 'v1' is not swept; swept: q1, q2"):
         plot_map(store, tmp_path / "x.png", x="v1")
     with pytest.raises(ParameterError, match=r"x and y must be two different variables"):

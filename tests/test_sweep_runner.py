@@ -13,12 +13,19 @@ import pytest
 pytest.importorskip("distributed", reason="the sweep extra (dask[distributed]) is not installed")
 pytest.importorskip("zarr", reason="the sweep extra (zarr) is not installed")
 
-from distributed import Client, LocalCluster  # noqa: E402
+from distributed import Client, LocalCluster
 
-from twolink_pin import Spring, TwoLinkParameters, load_arm  # noqa: E402
-from twolink_pin.batch import simulate_batch  # noqa: E402
-from twolink_pin.cli import main  # noqa: E402
-from twolink_pin.sweep import ClusterError, StepObserver, StoreError, SweepStore, grid_study, run_study  # noqa: E402
+from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin.batch import simulate_batch
+from twolink_pin.cli import main
+from twolink_pin.sweep import (
+    ClusterError,
+    StepObserver,
+    StoreError,
+    SweepStore,
+    grid_study,
+    run_study,
+)
 
 PAPER = TwoLinkParameters.paper()
 ARM = load_arm(PAPER)
@@ -204,7 +211,6 @@ def test_cli_reads_a_point_list_from_csv(tmp_path):
 def test_a_scheduler_without_workers_is_a_cluster_error(tmp_path):
     study = grid_study(ARM, ["q1=-1:1:4"], t_final=0.5, dt=0.01, keep=["final_state"])
     with LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                      silence_logs=logging.ERROR) as empty:
-        with pytest.raises(ClusterError, match=r"has no workers after 0.5 s"):
-            run_study(study, tmp_path / "s.zarr", scheduler=empty.scheduler_address, connect_timeout=0.5)
+                      silence_logs=logging.ERROR) as empty, pytest.raises(ClusterError, match=r"has no workers after 0.5 s"):
+        run_study(study, tmp_path / "s.zarr", scheduler=empty.scheduler_address, connect_timeout=0.5)
     assert SweepStore.open(tmp_path / "s.zarr").progress() == (0, 1)  # the empty store stays, to resume

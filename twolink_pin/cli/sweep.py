@@ -17,7 +17,13 @@ from collections.abc import Sequence
 
 from ..errors import ParameterError
 from . import _Parser
-from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
+from ._common import (
+    _number,
+    add_arm_arguments,
+    arm_overrides,
+    parse_vector,
+    resolve_source,
+)
 
 SUBCOMMANDS = ("run", "show", "plot")
 
@@ -26,7 +32,7 @@ def _sweep_parser_class(base: type[argparse.ArgumentParser]) -> type[argparse.Ar
     class SweepParser(base):  # type: ignore[misc, valid-type]
         """Inserts ``run`` when the first argument is not a sub-command of ``sweep``."""
 
-        def parse_known_args(self, args: Sequence[str] | None = None, namespace=None):  # noqa: ANN001, ANN201
+        def parse_known_args(self, args: Sequence[str] | None = None, namespace=None):
             items = list(sys.argv[1:] if args is None else args)
             if items and items[0] not in SUBCOMMANDS and items[0] not in ("-h", "--help"):
                 items.insert(0, "run")
@@ -102,8 +108,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=lambda args: (parser.print_help(), 2)[1])
 
 
-def _space(args: argparse.Namespace):  # noqa: ANN202
-    from ..sweep.grid import Grid, PointList, RandomSamples, parse_axis, parse_bounds
+def _space(args: argparse.Namespace):
+    from ..sweep.grid import Grid, RandomSamples, parse_axis, parse_bounds
 
     if args.grid:
         if args.samples_count is not None:
@@ -119,7 +125,7 @@ def _space(args: argparse.Namespace):  # noqa: ANN202
                          name="--grid")
 
 
-def _read_points(path: str):  # noqa: ANN202
+def _read_points(path: str):
     import csv
 
     from ..sweep.grid import PointList
@@ -198,8 +204,8 @@ def _show(args: argparse.Namespace) -> int:
     print(f"store       {store.path}")
     print(f"study       {meta['study_id'][:16]}  (created {meta.get('created', '?')}, twolink-pin {meta.get('version', '?')})")
     print(f"arm         {arm_text}")
-    print(f"springs     " + ", ".join(f"k={k:g} N m/rad, q0={q:g} rad" for k, q in arm["springs"]))
-    print(f"damping     " + ", ".join(f"{d:g}" for d in arm["damping"]) + " N m s/rad")
+    print("springs     " + ", ".join(f"k={k:g} N m/rad, q0={q:g} rad" for k, q in arm["springs"]))
+    print("damping     " + ", ".join(f"{d:g}" for d in arm["damping"]) + " N m s/rad")
     space = study.space
     if space.kind == "grid":
         for axis in space.axes:  # type: ignore[attr-defined]

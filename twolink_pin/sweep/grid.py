@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cli._common import _number  # the CLI's number parser: the same messages everywhere
+from ..cli._common import (
+    _number,  # the CLI's number parser: the same messages everywhere
+)
 from ..errors import ParameterError
 
 #: Fields of :class:`~twolink_pin.TwoLinkParameters` that can be swept.

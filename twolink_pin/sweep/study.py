@@ -267,7 +267,7 @@ class Study:
     @property
     def steps(self) -> int:
         """Integration steps per motion (t_final / dt rounded to the nearest integer)."""
-        return max(1, int(round(self.t_final / self.dt)))
+        return max(1, round(self.t_final / self.dt))
 
     # ------------------------------------------------------------------ points
     def base_arm(self) -> Arm:
