@@ -4,11 +4,9 @@
 from __future__ import annotations
 
 import argparse
-import ast
 import functools
 import json
 import math
-import operator
 import os
 import sys
 import tempfile
@@ -22,10 +20,8 @@ import numpy as np
 from ..arm import Arm
 from ..errors import ParameterError, StateError, TwoLinkWarning
 from ..loading import load_arm
+from ..numbers import parse_number as number
 from ._common import add_arm_arguments, arm_overrides, resolve_source
-
-_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
-        ast.USub: operator.neg, ast.UAdd: operator.pos}
 
 MOTION_HELP = (
     "the motion: 'quintic:FROM:TO:DURATION' (rest-to-rest move, e.g. quintic:0,0:pi/2,0:2), "
@@ -53,35 +49,6 @@ def report_warnings(handler: Callable[[argparse.Namespace], int]) -> Callable[[a
                     warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
     return wrapped
-
-
-def number(text: str, what: str) -> float:
-    """A number or a small arithmetic expression with ``pi`` (``-pi/2``, ``3*pi/4``)."""
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as err:
-        raise ParameterError(f"{what}: {text!r} is not a number", name=what, value=text) from err
-
-    def ev(node: ast.AST) -> float:
-        if isinstance(node, ast.Expression):
-            return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-            return float(node.value)
-        if isinstance(node, ast.Name) and node.id == "pi":
-            return math.pi
-        if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
-            return _OPS[type(node.op)](ev(node.left), ev(node.right))
-        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
-            return _OPS[type(node.op)](ev(node.operand))
-        raise ParameterError(f"{what}: {text!r} is not a number (use digits, pi, + - * /)", name=what, value=text)
-
-    try:
-        value = ev(tree)
-    except ZeroDivisionError as err:
-        raise ParameterError(f"{what}: {text!r} divides by zero", name=what, value=text) from err
-    if not math.isfinite(value):
-        raise ParameterError(f"{what}: {text!r} is not finite", name=what, value=text)
-    return value
 
 
 def vector(text: str, what: str, nv: int | None = None) -> np.ndarray:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from ..errors import ParameterError
+from ..numbers import parse_number
 from ..parameters import Spring, TwoLinkParameters
 
 
@@ -19,14 +19,7 @@ def resolve_source(text: str) -> Any:
     return text
 
 
-def _number(text: str, what: str) -> float:
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise ParameterError(f"{what}: {text!r} is not a number", name=what, value=text) from err
-    if not math.isfinite(value):
-        raise ParameterError(f"{what}: {text!r} is not finite", name=what, value=text)
-    return value
+_number = parse_number  # one parser for every number the CLI reads (pi allowed)
 
 
 def parse_spring(text: str) -> tuple[str, Spring]:

@@ -30,10 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cli._common import (
-    _number,  # the CLI's number parser: the same messages everywhere
-)
 from ..errors import ParameterError
+from ..numbers import parse_number as _number  # the same parser and messages as the CLI
 
 #: Fields of :class:`~twolink_pin.TwoLinkParameters` that can be swept.
 PARAMETER_VARIABLES: tuple[str, ...] = ("l1", "l2", "m1", "m2", "lc1", "lc2", "I1", "I2", "g")
