@@ -148,11 +148,16 @@ def time_step_advice(arm: Arm, q: ArrayLike | None = None, accuracy: float = 1e-
     return advice_from_eigenvalues(np.linalg.eigvals(linearise(arm, q).A), accuracy, q)
 
 
+#: Poses of a batch that :func:`check_time_step` linearises about (about 1.4 ms each):
+#: it is a warning for a coarse step, not a proof, and it runs on every simulate_batch.
+MAX_CHECKED_POSES = 8
+
+
 def check_time_step(arm: Arm, dt: float, q: ArrayLike | None = None, *, accuracy: float = 1e-2) -> None:
     """Warn (:class:`PhysicsWarning`) when a fixed RK4 step ``dt`` [s] is too coarse.
 
     The arm is linearised at rest about ``q`` [rad]: shape ``(nv,)``, or ``(B, nv)`` for
-    a batch of initial poses (at most 32 of them, evenly spread, are checked); default
+    a batch of initial poses (at most :data:`MAX_CHECKED_POSES` of them, evenly spread, are checked); default
     the springs' rest angles.  It warns when ``dt`` exceeds the largest stable RK4 step
     of the fastest mode (the run would blow up), or the step that keeps the error per
     period of every mode below ``accuracy`` (default 1 %, about ten steps per period).
@@ -170,8 +175,8 @@ def check_time_step(arm: Arm, dt: float, q: ArrayLike | None = None, *, accuracy
         if poses.ndim != 2 or poses.shape[1] != arm.nv:
             raise StateError(f"q must have shape ({arm.nv},) or (B, {arm.nv}), got {poses.shape}", name="q",
                              expected=f"shape (B, {arm.nv})", value=poses.shape)
-        if poses.shape[0] > 32:
-            poses = poses[np.linspace(0, poses.shape[0] - 1, 32).round().astype(int)]
+        if poses.shape[0] > MAX_CHECKED_POSES:
+            poses = poses[np.linspace(0, poses.shape[0] - 1, MAX_CHECKED_POSES).round().astype(int)]
     worst = None
     for pose in poses:
         advice = time_step_advice(arm, pose, accuracy)

@@ -37,7 +37,9 @@ MIN_ROWS_PER_THREAD = 64
 
 #: The closed form runs chunks of at least this many motions on each Python thread:
 #: smaller ones spend their time in NumPy's per-call overhead, which holds the GIL.
-CLOSED_FORM_MIN_ROWS_PER_THREAD = 512
+#: Measured (``twolink bench``, 2 cores): 2 threads of 1000 rows ran at half the speed
+#: of one thread; 2 threads of 10 000 rows at 1.15x.
+CLOSED_FORM_MIN_ROWS_PER_THREAD = 8192
 
 
 def default_threads() -> int:

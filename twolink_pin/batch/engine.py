@@ -177,7 +177,7 @@ def simulate_batch(
     Warns:
         PhysicsWarning: with ``method="rk4"``, when ``dt`` exceeds the largest stable
             RK4 step of the arm's fastest mode, or errs by more than 1 % per period of
-            it, linearised about (up to 32 of) the initial poses
+            it, linearised about (up to 8 of) the initial poses
             (:func:`twolink_pin.analysis.check_time_step`).
 
     Raises:
