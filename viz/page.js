@@ -57,7 +57,7 @@
     niceTicks(data.plot_t[0], data.plot_t[data.plot_t.length - 1], 6).forEach(function (t) {
       el("text", {x: tx(t), y: H - 8, "class": "tick", "text-anchor": "middle"}, svg).textContent = +t.toPrecision(3);
     });
-    el("text", {x: L - 4, y: H - 8, "class": "tick", "text-anchor": "end"}, svg).textContent = "t [s]";
+    el("text", {x: L - 12, y: H - 8, "class": "tick", "text-anchor": "end"}, svg).textContent = "t [s]";
     el("text", {x: L, y: 14, "class": "title"}, svg).textContent = plot.title + " [" + plot.unit + "]";
     var caption = document.createElement("figcaption");
     plot.series.forEach(function (s) {
