@@ -53,3 +53,19 @@ def test_wheel_holds_every_subpackage_of_the_source_tree(wheel) -> None:
     for mapped, folder in (("twolink_pin/viz", "viz"), ("twolink_pin/benchmarks", "benchmarks")):
         for module in (ROOT / folder).glob("*.py"):
             assert f"{mapped}/{module.name}" in names, f"{folder}/{module.name} is missing from the wheel"
+
+
+def test_a_source_checkout_imports_the_mapped_subpackages() -> None:
+    # Python started in the repository root imports twolink_pin from the checkout, where
+    # viz/ and benchmarks/ are top-level folders; they must still be twolink_pin.viz etc.
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import twolink_pin, twolink_pin.viz, twolink_pin.benchmarks; "
+        "from twolink_pin.shipped import shipped_urdf_path; "
+        "print(twolink_pin.__file__); print(twolink_pin.viz.__file__); print(shipped_urdf_path('twolink.urdf'))"
+    )
+    result = subprocess.run([sys.executable, "-c", code, str(ROOT)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    package, viz, urdf = result.stdout.split()
+    assert Path(package) == ROOT / "twolink_pin" / "__init__.py"
+    assert Path(viz) == ROOT / "viz" / "__init__.py"
+    assert Path(urdf).read_text() == (ROOT / "urdf" / "twolink.urdf").read_text()

@@ -4,7 +4,14 @@ Start with :func:`load_arm` (a URDF path or text, :class:`TwoLinkParameters`, or
 ``"erd:NAME"``), then use the :class:`Arm`'s dynamics and energies.
 """
 
-from .arm import Arm
+from ._source_checkout import extend_path_in_checkout
+
+# Installed, ``twolink_pin.viz`` and ``twolink_pin.benchmarks`` come from the top-level
+# viz/ and benchmarks/ folders (pyproject maps them); run from a source checkout, the
+# same folders are found through this package's search path.
+__path__ = extend_path_in_checkout(__path__)
+
+from .arm import Arm  # noqa: E402
 from .batch import BatchTrajectory, simulate_batch
 from .energy import Energy
 from .errors import (

@@ -42,8 +42,15 @@ def shipped_urdf_path(name: str) -> Path:
     """Path of a shipped URDF (works after a non-editable install)."""
     if name not in SHIPPED:
         raise KeyError(f"no shipped URDF {name!r}; expected one of {', '.join(SHIPPED)}")
-    from twolink_pin.resources import urdf_path
+    try:
+        from twolink_pin.resources import urdf_path
+    except ImportError:  # a source checkout, not installed: the files are in urdf/
+        from ._source_checkout import checkout_root
 
+        root = checkout_root(Path(__file__).resolve().parent)
+        if root is None:
+            raise
+        return root / "urdf" / name
     return urdf_path(name)
 
 

@@ -86,8 +86,18 @@ def _warm_up() -> None:
     importlib.import_module("twolink_pin.sweep.compute")
 
 
+def _distributed() -> Any:
+    """The ``distributed`` module, or a :class:`ClusterError` naming the extra to install."""
+    try:
+        import distributed
+    except ImportError as err:
+        raise ClusterError("sweeps run on dask.distributed, which is not installed: "
+                           "pip install 'twolink-pin[sweep]'") from err
+    return distributed
+
+
 def _local_cluster(workers: int | None) -> Any:
-    from distributed import LocalCluster
+    LocalCluster = _distributed().LocalCluster  # noqa: N806 (a class)
 
     n = int(workers) if workers is not None else (os.cpu_count() or 1)
     if n < 1:
@@ -127,7 +137,8 @@ def run_study(
         ClusterError: the scheduler cannot be reached, or a chunk was lost for good.
         SimulationError, ParameterError: from a chunk's simulation, as raised on the worker.
     """
-    from distributed import Client, as_completed
+    distributed = _distributed()
+    Client, as_completed = distributed.Client, distributed.as_completed  # noqa: N806
 
     sweep_store = SweepStore.create_or_open(store, study)
     pending = sweep_store.pending()
