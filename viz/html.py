@@ -14,13 +14,13 @@ import base64
 import html
 import json
 import os
-import tempfile
 from importlib import resources
 from pathlib import Path
 
 import meshcat
 import numpy as np
 
+from twolink_pin._atomic import write_bytes
 from twolink_pin.arm import Arm
 from twolink_pin.trajectory import Trajectory
 
@@ -154,15 +154,7 @@ def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fp
     if not folder.is_dir():
         raise VizError(f"cannot write {target}: the folder {folder} does not exist")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+        write_bytes(target, text)
     except OSError as err:
-        raise VizError(f"cannot write {target}: {err}") from err
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except OSError as err:
-        Path(tmp).unlink(missing_ok=True)
         raise VizError(f"cannot write {target}: {err}") from err
     return len(text)

@@ -214,6 +214,22 @@ class LiveViewer:
         return f"LiveViewer(url={self.url!r}, zmq_url={self.zmq_url!r}, embedded={self.embedded})"
 
 
+def serve_until_interrupted(viewer: LiveViewer, *, exit_now: bool = False) -> bool:
+    """After playback, keep an embedded server up (its recorded animation replayable in the
+    browser) until Ctrl-C; return whether it was kept.  A server given by ZMQ URL, or
+    ``exit_now``, returns at once.  The caller still closes ``viewer``."""
+    if not viewer.embedded or exit_now:
+        return False
+    print(f"played; the recorded animation stays at {viewer.url} (Animations panel: play, pause, scrub). "
+          "Ctrl-C stops the server.", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    return True
+
+
 def show_scene(viewer: LiveViewer, scene: ArmScene) -> None:
     """Replace whatever the server shows by the arm at rest (q = 0 of its joints)."""
     viewer.send(Command("delete", "/meshcat/arm", {"type": "delete", "path": "/meshcat/arm"}))

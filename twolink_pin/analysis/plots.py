@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..arm import Arm
 from .equilibria import Equilibrium
 from .modes import ModalAnalysis
@@ -29,16 +29,11 @@ def save_figure(fig, path: str | os.PathLike) -> Path:
     """Save ``fig`` to ``path`` through a temporary file and a rename; close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix or ".png", dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
+        fmt = path.suffix.lstrip(".") or "png"
+        return atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, bbox_inches="tight", format=fmt), binary=True)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         _pyplot().close(fig)
-    return path
 
 
 def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium], path: str | os.PathLike,

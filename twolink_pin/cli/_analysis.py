@@ -9,7 +9,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import write_text
 from ..arm import Arm
 from ..errors import ParameterError, StateError, TwoLinkWarning
 from ..loading import load_arm
@@ -165,16 +165,7 @@ def write_json(path: str | os.PathLike, data: dict) -> Path:
     """Write ``data`` as JSON through a temporary file and a rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(_jsonable(data), f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
 
 
 def arm_header(arm: Arm) -> list[str]:

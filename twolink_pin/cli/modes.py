@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
@@ -113,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
 
         trajectory = mode_trajectory(arm, first, amplitude=amplitude)
         from twolink_pin.viz import export_html, play
+        from twolink_pin.viz.live import serve_until_interrupted
 
         if args.html:
             size = export_html(arm, trajectory, args.html)
@@ -122,14 +122,7 @@ def run(args: argparse.Namespace) -> int:
             print("playing each mode shape in turn (2 s per cycle, 3 cycles each; true frequencies above)", flush=True)
             viewer = play(arm, trajectory, loop=False, wait=not args.no_wait, timeout=args.timeout)
             try:
-                if viewer.embedded and not args.exit:
-                    print(f"played; the recorded animation stays at {viewer.url} (Animations panel: play, "
-                          "pause, scrub). Ctrl-C stops the server.", flush=True)
-                    try:
-                        while True:
-                            time.sleep(3600)
-                    except KeyboardInterrupt:
-                        pass
+                serve_until_interrupted(viewer, exit_now=args.exit)
             finally:
                 viewer.close()
     return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
 
 from ..errors import StateError
 
@@ -51,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         arm = trajectory.arm()
 
     from twolink_pin.viz import export_html, play
+    from twolink_pin.viz.live import serve_until_interrupted
 
     if args.html is not None:
         size = export_html(arm, trajectory, args.html, fps=args.fps)
@@ -60,15 +60,7 @@ def run(args: argparse.Namespace) -> int:
     viewer = play(arm, trajectory, speed=args.speed, loop=args.loop, zmq_url=args.zmq_url, port=args.port,
                   wait=not args.no_wait, timeout=args.timeout, fps=args.fps)
     try:
-        if viewer.embedded and not args.exit:
-            print(f"played; the recorded animation stays at {viewer.url} (Animations panel: play, pause, scrub). "
-                  "Ctrl-C stops the server.", flush=True)
-            try:
-                while True:
-                    time.sleep(3600)
-            except KeyboardInterrupt:
-                pass
-        else:
+        if not serve_until_interrupted(viewer, exit_now=args.exit):
             print("played", flush=True)
     finally:
         viewer.close()

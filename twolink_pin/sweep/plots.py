@@ -9,16 +9,16 @@ well-known map of the double pendulum.
 from __future__ import annotations
 
 import os
-import tempfile
 import textwrap
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..errors import ParameterError
 from .quantities import stored_arrays
-from .store import SweepStore, _umask
+from .store import SweepStore
 
 #: Values of ``component`` besides a 1-based joint/link number.
 ANY_LINK = "any"
@@ -174,17 +174,7 @@ def plot_map(
     if notes:
         ax.text(0.01, -0.12, "; ".join(notes), transform=ax.transAxes, fontsize=8, va="top")
     fig.tight_layout()
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.resolve().parent)
-    os.close(fd)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; the PNG is an ordinary file
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write(path, lambda fh: fig.savefig(fh, dpi=dpi, format="png"), binary=True)
 
 
 def _axis_label(name: str) -> str:

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import umask
 from ..errors import TwoLinkError
 from .grid import region_shape
 from .quantities import stored_arrays
@@ -134,7 +135,7 @@ class SweepStore:
             raise StoreError(f"{label}: folder {parent} does not exist", path=label)
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
         try:
-            os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; a store is an ordinary folder
+            os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a store is an ordinary folder
             _initialise(tmp, study)
             os.replace(tmp, path)
         except BaseException:
@@ -201,12 +202,6 @@ class SweepStore:
 
     def metadata(self) -> dict[str, Any]:
         return dict(self._group.attrs.asdict()[ATTR])
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _initialise(path: Path, study: Study) -> None:
