@@ -107,6 +107,7 @@ def simulate(
     atol: float | None = None,
     max_nfev: int = DEFAULT_MAX_NFEV,
     max_seconds: float | None = None,
+    backend: str = "auto",
     **options: Any,
 ) -> Trajectory:
     """Integrate the arm's motion from (q0, v0) over [0, t_final] s.
@@ -143,6 +144,12 @@ def simulate(
         max_nfev: Work limit: right-hand-side evaluations after which the run stops
             with ``success=False``, a message and the samples reached so far.
         max_seconds: Wall-time limit [s] with the same effect (default: none).
+        backend: ``"scipy"`` (SciPy's solver on Pinocchio's ABA), ``"compiled"``
+            (SciPy's DOP853 step for step in a numba kernel on the closed form,
+            :mod:`twolink_pin.compiled.dop853`: the planar two-link arm, ``"DOP853"``, no
+            ``torque``, no ``max_seconds``, options ``max_step``/``first_step`` only;
+            results equal the SciPy path's to rounding) or ``"auto"`` (default): compiled
+            where it applies, else SciPy.
         **options: Passed to the SciPy solver (e.g. ``max_step``, ``first_step``), or to
             ode45 (``max_step``, ``initial_step``, ``refine``, ``norm_control``).
 
@@ -165,14 +172,105 @@ def simulate(
         times = None  # ode45's own output points
     else:
         times = _sample_times(t_final, samples, t_eval)
-    rhs = _limited(_right_hand_side(arm, torque), integer(max_nfev, "max_nfev", minimum=1),
-                   None if max_seconds is None else positive(max_seconds, "max_seconds", "s"))
+    max_nfev = integer(max_nfev, "max_nfev", minimum=1)
+    max_seconds = None if max_seconds is None else positive(max_seconds, "max_seconds", "s")
     x0 = np.concatenate([q0, v0, [0.0, 0.0]])
     metadata = _metadata(arm, method_name, rtol, atol, torque)
+    options = dict(options)
+    _check_step_options(options, t_final, method_name)
+    if _compiled_applies(backend, arm, method_name, torque, max_seconds, options):
+        assert times is not None
+        return _simulate_compiled(arm, x0, t_final, times, metadata, options, max_nfev)
+    rhs = _limited(_right_hand_side(arm, torque), max_nfev, max_seconds)
     if solver_class is None:
         return _simulate_ode45(arm, rhs, x0, t_final, times, torque, metadata, options)
     assert times is not None
     return _simulate_scipy(arm, solver_class, rhs, x0, t_final, times, torque, metadata, options)
+
+
+#: What ``backend=`` of :func:`simulate` accepts.
+BACKENDS = ("auto", "compiled", "scipy")
+_COMPILED_OPTIONS = frozenset({"max_step", "first_step"})
+
+
+def _compiled_applies(backend: str, arm: Arm, method_name: str, torque: TorqueFunction | None,
+                      max_seconds: float | None, options: dict[str, Any]) -> bool:
+    """Whether :func:`simulate` runs on the compiled DOP853; ``backend="compiled"`` where
+    it cannot is refused, naming why."""
+    if backend not in BACKENDS:
+        raise StateError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}", name="backend",
+                         value=backend)
+    if backend == "scipy":
+        return False
+    reasons = [why for why, bad in (
+        (f"{arm.source} is not the planar two-link arm built from TwoLinkParameters", not arm.is_planar_two_link),
+        (f"method {method_name!r} is not 'DOP853'", method_name != "DOP853"),
+        ("an input torque is given", torque is not None),
+        ("max_seconds is given", max_seconds is not None),
+        (f"options {sorted(set(options) - _COMPILED_OPTIONS)} are not max_step/first_step",
+         bool(set(options) - _COMPILED_OPTIONS)),
+    ) if bad]
+    if reasons and backend == "compiled":
+        raise StateError(f"backend 'compiled' cannot run this: {'; '.join(reasons)} (use backend='scipy' or 'auto')",
+                         name="backend", value=backend)
+    return not reasons
+
+
+def _simulate_compiled(arm: Arm, x0: np.ndarray, t_final: float, times: np.ndarray, metadata: TrajectoryMetadata,
+                       options: dict[str, Any], max_nfev: int) -> Trajectory:
+    """:func:`simulate` on the compiled DOP853 (:mod:`twolink_pin.compiled.dop853`)."""
+    import warnings
+
+    from .compiled.dop853 import DOP_NON_FINITE, DOP_TOO_SMALL_STEP, DOP_WORK_LIMIT, dop853_two_link
+    from .compiled.two_link import packed_parameters
+
+    max_step = float(options.get("max_step", np.inf))
+    first_step = options.get("first_step")
+    rtol = metadata.rtol
+    floor = 100 * np.finfo(float).eps
+    if rtol < floor:  # SciPy's floor, with SciPy's warning
+        warnings.warn(f"At least one element of `rtol` is too small. Setting `rtol = np.maximum(rtol, {floor})`.",
+                      UserWarning, stacklevel=3)
+        rtol = floor
+    p = arm.parameters
+    assert p is not None
+    packed = packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
+                               rest_angle=arm.rest_angles, damping=arm.damping)
+    run = dop853_two_link(packed, x0, t_final, times, rtol=rtol, atol=metadata.atol, max_step=max_step,
+                          first_step=first_step, max_nfev=max_nfev)
+    taken = run.samples.shape[0]
+
+    def build(success: bool, message: str) -> Trajectory:
+        return _assemble(arm, times[:taken], run.samples, None, success, message, run.nfev, metadata)
+
+    if run.status == DOP_NON_FINITE:
+        try:
+            _diagnose(run.t_status, run.x_status, run.f_status)
+            raise _NonFiniteError(run.t_status, "a", run.f_status[2:4])
+        except _NonFiniteError as bad:
+            partial = build(False, f"non-finite {bad.quantity} at t = {bad.time:.9g} s") if taken else None
+            raise _stopped(bad, partial) from None
+    if run.status == DOP_WORK_LIMIT:
+        return build(False, f"stopped at t = {run.t_status:.9g} s: the work limit of {max_nfev} evaluations "
+                            "(max_nfev) was reached")
+    if run.status == DOP_TOO_SMALL_STEP:
+        return build(False, "Required step size is less than spacing between numbers.")
+    return build(True, "The solver successfully reached the end of the integration interval.")
+
+
+def _check_step_options(options: dict[str, Any], t_final: float, method_name: str) -> None:
+    """``max_step`` [s] a number > 0 (inf allowed) and ``first_step`` [s] in (0, t_final], where given
+    (SciPy lets a NaN ``max_step`` through, and says a bad one with a bare ValueError)."""
+    for name in ("max_step", "first_step"):
+        if name not in options or options[name] is None:
+            continue
+        value = options[name]
+        number = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+        top = math.inf if name == "max_step" else t_final
+        if not number or not 0.0 < float(value) <= top:
+            raise StateError(f"bad solver option for {method_name}: {name} must be a number of seconds in "
+                             f"(0, {top:g}], got {value!r}", name=name, value=value)
+        options[name] = float(value)
 
 
 def _limited(rhs: Callable[[float, np.ndarray], np.ndarray], max_nfev: int,

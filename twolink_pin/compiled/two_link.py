@@ -478,3 +478,193 @@ def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  
     """
     for i in numba.prange(start, stop):
         integrate_motion(i, c, run, q0, v0, tau, observer, out)
+
+
+# ---------------------------------------------------------------------------------------
+# DOP853 for one motion: SciPy's scipy.integrate.DOP853 step for step (its step-size
+# control, initial step, error norm and dense output), on the state
+# x = [q1, q2, q1', q2', dissipated, input work] of twolink_pin.simulation.simulate.
+
+#: Status codes of :func:`dop853_kernel`.
+DOP_FINISHED, DOP_TOO_SMALL_STEP, DOP_NON_FINITE, DOP_WORK_LIMIT = 0, 1, 2, 3
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
+    """``out = dx/dt`` of the 6-entry state: :func:`derivative`, the damping power
+    ``(d1 v1) v1 + (d2 v2) v2`` [W] (``dot(d * v, v)``, as the SciPy path) and no input work."""
+    derivative(c, x, out)
+    out[4] = (c[9] * x[2]) * x[2] + (c[10] * x[3]) * x[3]
+    out[5] = 0.0
+    return math.isfinite(out[2] + out[3])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rms(x, scale):  # noqa: ANN001, ANN202
+    total = 0.0
+    for j in range(x.size):
+        total += (x[j] / scale[j]) ** 2
+    return math.sqrt(total) / math.sqrt(x.size)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for ode45_kernel
+    c, y0, t_bound, rtol, atol, max_step, first_step, times, max_nfev,  # noqa: ANN001
+    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
+):
+    """SciPy's DOP853 from t = 0 to ``t_bound`` [s], sampled at ``times`` (sorted, in
+    [0, t_bound]) as :func:`twolink_pin.simulation.simulate` samples it: the state at a
+    step's end where a time falls on it, else the step's dense output.
+
+    ``first_step <= 0`` selects the initial step as SciPy does.  Returns ``(samples
+    (S, 6), taken, nfev, status, t_status, x_status (6,), f_status (6,))``: the first
+    ``taken`` rows of ``samples`` are filled; ``status`` is a ``DOP_*`` code; for
+    :data:`DOP_NON_FINITE` and :data:`DOP_WORK_LIMIT`, ``t_status`` [s] is the time of
+    the evaluation that met it, ``x_status`` its state and ``f_status`` its derivative.
+    """
+    n = 6
+    stages = 12
+    k = np.zeros((16, n))
+    samples = np.zeros((times.size, n))
+    y = y0.copy()
+    y_new = np.empty(n)
+    stage = np.empty(n)
+    scale = np.empty(n)
+    err = np.empty(n)
+    f = np.empty(n)
+    x_status = np.zeros(n)
+    f_status = np.zeros(n)
+    nfev = 1
+    if not _ledger_rates(c, y, f):
+        return samples, 0, nfev, DOP_NON_FINITE, 0.0, y.copy(), f.copy()
+    taken = 0
+    if times.size > 0 and times[0] == 0.0:
+        samples[0] = y
+        taken = 1
+    t = 0.0
+    if first_step > 0.0:
+        h_abs = first_step
+    else:  # scipy.integrate._ivp.common.select_initial_step, order 7
+        for j in range(n):
+            scale[j] = atol + abs(y[j]) * rtol
+        d0 = _rms(y, scale)
+        d1 = _rms(f, scale)
+        h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+        h0 = min(h0, t_bound)
+        for j in range(n):
+            stage[j] = y[j] + h0 * f[j]
+        nfev += 1
+        if nfev > max_nfev:
+            return samples, taken, nfev, DOP_WORK_LIMIT, h0, stage.copy(), f_status
+        if not _ledger_rates(c, stage, k[1]):
+            return samples, taken, nfev, DOP_NON_FINITE, h0, stage.copy(), k[1].copy()
+        for j in range(n):
+            err[j] = k[1, j] - f[j]
+        d2 = _rms(err, scale) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(100.0 * h0, h1, t_bound, max_step)
+    exponent = -1.0 / 8.0
+    while t != t_bound:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                return samples, taken, nfev, DOP_TOO_SMALL_STEP, t, y.copy(), f.copy()
+            t_new = t + h_abs
+            if t_new - t_bound > 0.0:
+                t_new = t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            for j in range(n):
+                k[0, j] = f[j]
+            for s in range(1, stages + 1):  # stage 12 is the new state's derivative
+                for j in range(n):
+                    acc = 0.0
+                    for r in range(s):
+                        acc += k[r, j] * (a[s, r] if s < stages else b[r])
+                    stage[j] = y[j] + acc * h if s < stages else y[j] + h * acc
+                nfev += 1
+                if nfev > max_nfev:
+                    return samples, taken, nfev, DOP_WORK_LIMIT, t + nodes[s] * h, stage.copy(), f_status
+                if not _ledger_rates(c, stage, k[s]):
+                    return samples, taken, nfev, DOP_NON_FINITE, t + nodes[s] * h, stage.copy(), k[s].copy()
+            for j in range(n):
+                y_new[j] = stage[j]
+                scale[j] = atol + max(abs(y[j]), abs(y_new[j])) * rtol
+            sum5 = 0.0
+            sum3 = 0.0
+            for j in range(n):
+                acc5 = 0.0
+                acc3 = 0.0
+                for r in range(stages + 1):
+                    acc5 += k[r, j] * e5[r]
+                    acc3 += k[r, j] * e3[r]
+                sum5 += (acc5 / scale[j]) ** 2
+                sum3 += (acc3 / scale[j]) ** 2
+            norm5 = math.sqrt(sum5) ** 2
+            norm3 = math.sqrt(sum3) ** 2
+            if norm5 == 0.0 and norm3 == 0.0:
+                error_norm = 0.0
+            else:
+                error_norm = abs(h) * norm5 / math.sqrt((norm5 + 0.01 * norm3) * n)
+            if error_norm < 1.0:
+                factor = 10.0 if error_norm == 0.0 else min(10.0, 0.9 * error_norm ** exponent)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(0.2, 0.9 * error_norm ** exponent)
+            rejected = True
+        t_old = t
+        t = t_new
+        first_sample = taken
+        while taken < times.size and times[taken] <= t:
+            taken += 1
+        if taken > first_sample:  # dense output of the step, as SciPy builds it
+            for s in range(13, 16):
+                for j in range(n):
+                    acc = 0.0
+                    for r in range(s):
+                        acc += k[r, j] * a_extra[s - 13, r]
+                    stage[j] = y[j] + acc * h
+                nfev += 1
+                if nfev > max_nfev:
+                    return samples, first_sample, nfev, DOP_WORK_LIMIT, t_old + c_extra[s - 13] * h, stage.copy(), \
+                        f_status
+                if not _ledger_rates(c, stage, k[s]):
+                    return samples, first_sample, nfev, DOP_NON_FINITE, t_old + c_extra[s - 13] * h, stage.copy(), \
+                        k[s].copy()
+            for i in range(first_sample, taken):
+                if times[i] == t:
+                    samples[i] = y_new
+                    continue
+                x = (times[i] - t_old) / h
+                for j in range(n):
+                    delta = y_new[j] - y[j]
+                    value = 0.0
+                    for p in range(6, -1, -1):  # F[6] .. F[0], alternately times x and 1 - x
+                        if p == 0:
+                            fp = delta
+                        elif p == 1:
+                            fp = h * k[0, j] - delta
+                        elif p == 2:
+                            fp = 2.0 * delta - h * (k[stages, j] + k[0, j])
+                        else:
+                            acc = 0.0
+                            for r in range(16):
+                                acc += dense[p - 3, r] * k[r, j]
+                            fp = h * acc
+                        value += fp
+                        value *= x if (6 - p) % 2 == 0 else 1.0 - x
+                    samples[i, j] = value + y[j]
+        for j in range(n):
+            y[j] = y_new[j]
+            f[j] = k[stages, j]
+    return samples, taken, nfev, DOP_FINISHED, t, x_status, f_status
