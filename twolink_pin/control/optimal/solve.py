@@ -1,0 +1,229 @@
+r"""Minimum-effort motions of a spring-attached arm, solved by Crocoddyl's FDDP.
+
+The optimal control problem over ``N`` knots of step :math:`h = T / N`:
+
+.. math::
+
+    \min_{u_0 \ldots u_{N-1}} \; \sum_{k=0}^{N-1} \tfrac12 w_u\,u_k^T u_k\,h
+        + \tfrac12 w_T\,\lVert x_N - x_{goal} \rVert^2
+    \quad \text{s.t.} \quad x_{k+1} = \Phi_h(x_k, u_k), \quad |u_k| \le \tau^{max}
+
+with :math:`\Phi_h` one classical RK4 step of the arm's dynamics, springs and dampers
+included (:class:`~.model.SpringArmActionModel` in Crocoddyl's
+``IntegratedActionModelRK`` of order four), the torque held constant over each step
+(zero-order hold).  FDDP solves it; BoxFDDP when there is a torque limit.  The goal is a
+stiff terminal penalty (``w_T``), so the result reports how far the end is from it.
+
+The effort reported is :math:`\int_0^T \lVert\tau\rVert^2 dt = h \sum_k \lVert u_k\rVert^2`
+[N^2 m^2 s]; the motor energy (positive and absolute work [J]) comes from the open-loop
+replay by :func:`twolink_pin.simulate` (:func:`replay`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ...analysis.motions import Motion
+from ...analysis.torques import positive_part_integral
+from ...arm import Arm
+from ...checks import FloatArray, integer, json_compatible, positive
+from ...errors import StateError
+from ...simulation import simulate
+from ...trajectory import Trajectory
+from ..gains import check_holdable, torque_limits
+from .tasks import Task
+
+#: Defaults: knots per second, terminal weight, FDDP iterations.
+KNOTS_PER_SECOND = 50
+TERMINAL_WEIGHT = 1e6
+MAX_ITERATIONS = 200
+
+
+@dataclass(frozen=True)
+class OptimalMotion:
+    """A solved motion: ``N + 1`` knots of state, ``N`` torques held over each step.
+
+    Attributes:
+        task: The :class:`Task`.
+        t: Knot times [s], ``(N + 1,)``.
+        x: States ``(q, v)`` at the knots [rad, rad/s], ``(N + 1, 2 nv)``.
+        u: Motor torque [N m] over each step, ``(N, nv)``.
+        stiffness: The arm's spring stiffness [N m/rad] in the model, ``(nv,)``.
+        rest_angles: Its spring rest angles [rad], ``(nv,)``.
+        iterations: FDDP iterations.
+        converged: Whether the solver met its stopping criterion.
+        solve_seconds: Wall time of the solve [s].
+        cost: The solver's final cost.
+        torque_limit: Limits [N m] or ``None``.
+    """
+
+    task: Task
+    t: FloatArray
+    x: FloatArray
+    u: FloatArray
+    stiffness: FloatArray
+    rest_angles: FloatArray
+    iterations: int
+    converged: bool
+    solve_seconds: float
+    cost: float
+    torque_limit: FloatArray | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def dt(self) -> float:
+        """The step [s]."""
+        return float(self.t[1] - self.t[0])
+
+    @property
+    def effort(self) -> float:
+        """``int |tau|^2 dt`` [N^2 m^2 s]."""
+        return float(self.dt * np.sum(self.u**2))
+
+    @property
+    def rms_torque(self) -> float:
+        """``sqrt(effort / T)`` [N m]: the RMS of the torque vector's norm."""
+        return float(np.sqrt(self.effort / self.task.duration))
+
+    @property
+    def peak_torque(self) -> float:
+        """``max |tau_i|`` over joints and steps [N m]."""
+        return float(np.max(np.abs(self.u)))
+
+    @property
+    def goal_error(self) -> float:
+        """``|x_N - x_goal|`` [rad, rad/s alike]."""
+        return float(np.linalg.norm(self.x[-1] - self.task.x_goal))
+
+    def torque(self, t: float, q: FloatArray | None = None, v: FloatArray | None = None) -> FloatArray:
+        """The zero-order-hold torque [N m] at time ``t`` [s]: ``u_k`` on ``[t_k, t_k+1)`` (a ``simulate`` torque)."""
+        k = int(np.searchsorted(self.t, t, side="right")) - 1
+        return self.u[min(max(k, 0), self.u.shape[0] - 1)].copy()
+
+    def motion(self) -> Motion:
+        """The knots ``0 .. N-1`` as a :class:`Motion` (accelerations from the dynamics at ``u_k``),
+        weighted equally: its mean square torque is exactly ``effort / T`` (what spring design minimises)."""
+        extra = self.extra.get("accelerations")
+        if extra is None:
+            raise StateError("this motion carries no knot accelerations", name="motion")
+        nv = self.task.nv
+        n = self.u.shape[0]
+        return Motion(t=self.t[:-1], q=self.x[:-1, :nv], v=self.x[:-1, nv:], a=np.asarray(extra),
+                      weights=np.full(n, 1.0 / n), kind="trajectory",
+                      description=f"optimal {self.task.description}, {n} knots")
+
+    def summary(self) -> dict:
+        """The numbers of the comparison table, JSON-ready."""
+        return json_compatible({
+            "task": self.task.description, "knots": self.u.shape[0], "dt": self.dt, "effort": self.effort,
+            "rms_torque": self.rms_torque, "peak_torque": self.peak_torque, "goal_error": self.goal_error,
+            "iterations": self.iterations, "converged": self.converged, "solve_seconds": self.solve_seconds,
+            "stiffness": self.stiffness, "rest_angles": self.rest_angles, "cost": self.cost,
+            "torque_limit": self.torque_limit,
+        })
+
+
+def _problem(arm: Arm, task: Task, knots: int, control_weight: float, terminal_weight: float,
+             limit: FloatArray | None) -> Any:
+    from .model import SpringArmActionModel, crocoddyl
+
+    h = task.duration / knots
+    nx = 2 * arm.nv
+    running = SpringArmActionModel(arm, task.x_goal, control_weight, np.zeros(nx), limit)
+    terminal = SpringArmActionModel(arm, task.x_goal, 0.0, np.full(nx, terminal_weight), None)
+    step = crocoddyl.IntegratedActionModelRK(running, crocoddyl.RKType.four, h)
+    end = crocoddyl.IntegratedActionModelRK(terminal, crocoddyl.RKType.four, 0.0)
+    return crocoddyl.ShootingProblem(task.x_start.copy(), [step] * knots, end)
+
+
+def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limit: ArrayLike | None = None,
+                  max_iterations: int = MAX_ITERATIONS, terminal_weight: float = TERMINAL_WEIGHT,
+                  initial_torques: ArrayLike | None = None) -> OptimalMotion:
+    """The minimum-effort motion of ``arm`` (its springs and damping in the model) for ``task``.
+
+    Args:
+        arm: The arm.
+        task: A :class:`Task` with ``nv`` angles.
+        knots: Number of RK4 steps ``N`` (default 50 per second of the task).
+        torque_limit: Per-joint limit [N m] (BoxFDDP), or ``None`` (FDDP).
+        max_iterations: FDDP's iteration cap.
+        terminal_weight: ``w_T`` of the goal penalty.
+        initial_torques: Warm start ``(N, nv)`` [N m] (default: zero torque).
+
+    Raises:
+        DependencyError: Crocoddyl is not installed.
+        StateError: the task's joints are not the arm's; bad knots or warm start.
+        ParameterError: a torque limit that cannot hold the goal pose.
+    """
+    from .model import crocoddyl
+
+    if task.nv != arm.nv:
+        raise StateError(f"the task has {task.nv} joint(s), the arm {arm.source} {arm.nv}", name="task",
+                         value=task.description)
+    n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
+    limit = torque_limits(torque_limit, arm.joint_names)
+    q_goal = task.x_goal[: arm.nv]
+    check_holdable(limit, arm.gravity_torque(q_goal) - arm.spring_torque(q_goal), arm.joint_names,
+                   f"the goal pose {np.round(q_goal, 4).tolist()} rad")
+    terminal_weight = positive(terminal_weight, "terminal_weight")
+    problem = _problem(arm, task, n, 1.0, terminal_weight, limit)
+    solver = crocoddyl.SolverFDDP(problem) if limit is None else crocoddyl.SolverBoxFDDP(problem)
+    if initial_torques is None:
+        us0 = [np.zeros(arm.nv) for _ in range(n)]
+    else:
+        u0 = np.asarray(initial_torques, dtype=float)
+        if u0.shape != (n, arm.nv) or not np.all(np.isfinite(u0)):
+            raise StateError(f"initial_torques must be finite of shape ({n}, {arm.nv}), got {u0.shape}",
+                             name="initial_torques", value=u0.shape)
+        us0 = list(u0)
+    xs0 = list(problem.rollout(us0))
+    start = time.perf_counter()
+    converged = bool(solver.solve(xs0, us0, integer(max_iterations, "max_iterations", minimum=1), True))
+    seconds = time.perf_counter() - start
+    x, u = np.array(solver.xs), np.array(solver.us)
+    accelerations = np.array([arm.forward_dynamics(x[k, : arm.nv], x[k, arm.nv :], u[k]) for k in range(n)])
+    return OptimalMotion(task=task, t=np.linspace(0.0, task.duration, n + 1), x=x, u=u,
+                         stiffness=arm.stiffness.copy(), rest_angles=arm.rest_angles.copy(),
+                         iterations=int(solver.iter), converged=converged, solve_seconds=seconds,
+                         cost=float(solver.cost), torque_limit=limit,
+                         extra={"accelerations": accelerations})
+
+
+def rollout(arm: Arm, result: OptimalMotion, substeps: int = 1) -> FloatArray:
+    """The knots' states ``(N + 1, 2 nv)`` re-integrated by Crocoddyl's RK4 under the same
+    torques, each step split into ``substeps`` (``substeps=2`` halves the step: the
+    difference from the solution estimates the RK4 error, Richardson's way)."""
+    n = result.u.shape[0] * integer(substeps, "substeps", minimum=1)
+    task = Task(result.task.name, result.task.x_start, result.task.x_goal, result.task.duration,
+                result.task.description)
+    problem = _problem(arm, task, n, 1.0, 1.0, None)
+    xs = np.array(problem.rollout(list(np.repeat(result.u, substeps, axis=0))))
+    return xs[::substeps]
+
+
+def replay(arm: Arm, result: OptimalMotion, *, samples_per_step: int = 4, rtol: float = 1e-10,
+           atol: float = 1e-12) -> Trajectory:
+    """The solved torques played open loop by :func:`twolink_pin.simulate` (zero-order hold) from the task's start.
+
+    Its final state agrees with the solution's to the RK4 error of the solver's step
+    (the adaptive integrator is far more accurate); its ``tau``, ``input_work`` and
+    energies make the run a normal trajectory (``twolink view`` replays it).
+    """
+    nv = arm.nv
+    n = result.u.shape[0]
+    k = integer(samples_per_step, "samples_per_step", minimum=1)
+    t_eval = np.linspace(0.0, result.task.duration, n * k + 1)
+    return simulate(arm, result.task.x_start[:nv], result.task.x_start[nv:], result.task.duration, t_eval=t_eval,
+                    torque=result.torque, rtol=rtol, atol=atol, max_step=result.dt)
+
+
+def motor_energy(trajectory: Trajectory) -> tuple[float, float]:
+    """``(positive work, absolute work)`` [J] summed over joints, from the run's sampled power ``tau v``."""
+    power = trajectory.tau * trajectory.v
+    pos = positive_part_integral(power, trajectory.t)
+    return float(np.sum(pos)), float(np.sum(pos + positive_part_integral(-power, trajectory.t)))

@@ -1,0 +1,291 @@
+r"""Which springs make the optimal motion cheapest: a comparison, and spring-motion co-design.
+
+:func:`compare_springs` solves one task on the arm with each spring set of
+:data:`SPRING_CHOICES` and tabulates the effort, peak torque, motor energy, solver
+iterations and time:
+
+- ``"none"``: no springs;
+- ``"paper"``: :data:`~twolink_pin.shipped.PAPER_SPRINGS` (k = (40, 15) N m/rad, rest
+  angles (pi/2, 0): link 1 held upright);
+- ``"designed"``: what :func:`~twolink_pin.analysis.design_springs` recommends for the
+  task's quintic rest-to-rest reference (a designer's choice before any optimisation);
+- ``"co-designed"``: the result of :func:`co_design`.
+
+:func:`co_design` alternates the two optimisations this library has: the motion for
+the springs (FDDP, springs fixed) and the springs for the motion (``design_springs``,
+motion fixed: a least-squares problem, exact).  Both lower the same objective
+:math:`\int \lVert\tau\rVert^2 dt` (the spring design weights the knots equally, as the
+effort does), so the effort falls round by round until a round saves less than
+``tolerance``; each round's springs and effort are kept.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ...analysis.motions import quintic
+from ...analysis.spring_design import design_springs
+from ...arm import Arm
+from ...checks import integer, json_compatible, positive
+from ...errors import ParameterError
+from ...parameters import Spring
+from ...shipped import PAPER_SPRINGS
+from .solve import OptimalMotion, motor_energy, replay, solve_optimal
+from .tasks import Task
+
+SPRING_CHOICES = ("none", "paper", "designed")
+
+
+def designed_springs(arm: Arm, task: Task, samples: int = 201) -> tuple[Spring, ...]:
+    """``design_springs`` for the task's quintic rest-to-rest reference (the arm's own springs ignored)."""
+    nv = arm.nv
+    motion = quintic(task.x_start[:nv], task.x_goal[:nv], task.duration, samples=samples)
+    return design_springs(arm.replace(springs=[Spring(0.0, 0.0)] * nv), motion).springs
+
+
+def spring_set(arm: Arm, task: Task, choice: str) -> tuple[Spring, ...]:
+    """The springs of ``choice`` (one of :data:`SPRING_CHOICES`) for ``task``.
+
+    Raises:
+        ParameterError: an unknown choice, or ``"paper"`` on an arm without two joints.
+    """
+    nv = arm.nv
+    if choice == "none":
+        return (Spring(0.0, 0.0),) * nv
+    if choice == "paper":
+        if nv != 2:
+            raise ParameterError(f"the paper's springs are for two joints; {arm.source} has {nv}", name="springs",
+                                 value=choice)
+        return tuple(PAPER_SPRINGS)
+    if choice == "designed":
+        return designed_springs(arm, task)
+    raise ParameterError(f"springs must be one of {', '.join(SPRING_CHOICES)}, got {choice!r}", name="springs",
+                         value=choice)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the comparison: a spring set, its optimal motion and its cost.
+
+    Attributes:
+        label: The spring set's name.
+        springs: The springs.
+        result: The :class:`OptimalMotion`.
+        positive_work: Motor energy ``sum_i int max(tau_i v_i, 0) dt`` of the replay [J].
+        absolute_work: ``sum_i int |tau_i v_i| dt`` [J].
+        replay_error: ``|x(T)|`` of the open-loop replay minus the solution's final state.
+    """
+
+    label: str
+    springs: tuple[Spring, ...]
+    result: OptimalMotion
+    positive_work: float
+    absolute_work: float
+    replay_error: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready numbers."""
+        return json_compatible({"label": self.label, **self.result.summary(), "positive_work": self.positive_work,
+                                "absolute_work": self.absolute_work, "replay_error": self.replay_error})
+
+
+def evaluate(arm: Arm, task: Task, label: str, springs: Sequence[Spring], **solve_options: Any) -> Row:
+    """Solve ``task`` on ``arm`` with ``springs``, replay it open loop, and make the :class:`Row`."""
+    sprung = arm.replace(springs=list(springs))
+    result = solve_optimal(sprung, task, **solve_options)
+    run = replay(sprung, result)
+    pos, absolute = motor_energy(run)
+    end = np.concatenate([run.q[-1], run.v[-1]])
+    return Row(label, tuple(springs), result, pos, absolute, float(np.linalg.norm(end - result.x[-1])))
+
+
+@dataclass(frozen=True)
+class Round:
+    """One round of co-design: the springs used and the effort of the motion optimised for them."""
+
+    index: int
+    springs: tuple[Spring, ...]
+    effort: float
+    iterations: int
+
+
+@dataclass(frozen=True)
+class CoDesign:
+    """The rounds of :func:`co_design` and the best springs found.
+
+    Attributes:
+        rounds: Every round, round 0 the arm without springs.
+        best: The round of least effort.
+        row: The comparison :class:`Row` of the best springs.
+        stopped: Why the loop ended.
+    """
+
+    rounds: tuple[Round, ...]
+    best: Round
+    row: Row
+    stopped: str
+
+    def table(self) -> str:
+        """The rounds as Markdown: springs (k [N m/rad], q0 [rad]) and effort."""
+        lines = ["| round | springs (k [N m/rad], q0 [rad]) | effort [N^2 m^2 s] | iterations |",
+                 "| ---: | --- | ---: | ---: |"]
+        for r in self.rounds:
+            springs = "; ".join(f"{s.stiffness:.3g}, {s.rest_angle:.3g}" for s in r.springs)
+            lines.append(f"| {r.index} | {springs} | {r.effort:.4g} | {r.iterations} |")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """JSON-ready rounds."""
+        return json_compatible({
+            "rounds": [{"round": r.index, "stiffness": [s.stiffness for s in r.springs],
+                        "rest_angles": [s.rest_angle for s in r.springs], "effort": r.effort,
+                        "iterations": r.iterations} for r in self.rounds],
+            "best_round": self.best.index, "stopped": self.stopped})
+
+
+def co_design(arm: Arm, task: Task, *, max_rounds: int = 8, tolerance: float = 1e-3,
+              progress: Callable[[str], None] | None = None, **solve_options: Any) -> CoDesign:
+    """Alternate motion and spring optimisation from no springs until the effort stops falling.
+
+    Round 0 solves the motion without springs; round ``i`` designs springs for round
+    ``i - 1``'s motion (its knots, weighted as the effort weighs them) and re-solves the
+    motion with them, warm-started from the previous torques shifted by the change of
+    spring torque.  The loop ends when a round saves less than ``tolerance`` (relative)
+    or after ``max_rounds``.
+    """
+    tell = progress or (lambda message: None)
+    nv = arm.nv
+    rounds_cap = integer(max_rounds, "max_rounds", minimum=1)
+    tolerance = positive(tolerance, "tolerance")
+    springs: tuple[Spring, ...] = (Spring(0.0, 0.0),) * nv
+    current = solve_optimal(arm.replace(springs=list(springs)), task, **solve_options)
+    rounds = [Round(0, springs, current.effort, current.iterations)]
+    best_result, stopped = current, f"reached {rounds_cap} rounds"
+    tell(f"co-design round 0: no springs, effort {current.effort:.4g}")
+    for i in range(1, rounds_cap + 1):
+        base = arm.replace(springs=[Spring(0.0, 0.0)] * nv)
+        new_springs = design_springs(base, current.motion(), rest_angle_bounds=(-2 * np.pi, 2 * np.pi)).springs
+        q = current.x[:-1, :nv]
+        k_old, q0_old = current.stiffness, current.rest_angles
+        k_new = np.array([s.stiffness for s in new_springs])
+        q0_new = np.array([s.rest_angle for s in new_springs])
+        warm = current.u + k_new * (q - q0_new) - k_old * (q - q0_old)  # the same motion under the new springs
+        options = {**solve_options, "initial_torques": warm}
+        candidate = solve_optimal(arm.replace(springs=list(new_springs)), task, **options)
+        rounds.append(Round(i, tuple(new_springs), candidate.effort, candidate.iterations))
+        tell(f"co-design round {i}: effort {candidate.effort:.4g}")
+        if candidate.effort < best_result.effort:
+            best_result = candidate
+        if candidate.effort > current.effort * (1.0 - tolerance):
+            stopped = f"round {i} saved less than {tolerance:g} of the effort"
+            break
+        current = candidate
+    best = min(rounds, key=lambda r: r.effort)
+    sprung = arm.replace(springs=list(best.springs))
+    run = replay(sprung, best_result)
+    pos, absolute = motor_energy(run)
+    end = np.concatenate([run.q[-1], run.v[-1]])
+    row = Row("co-designed", best.springs, best_result, pos, absolute, float(np.linalg.norm(end - best_result.x[-1])))
+    return CoDesign(tuple(rounds), best, row, stopped)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One task solved with several spring sets.
+
+    Attributes:
+        task: The task.
+        rows: One :class:`Row` per spring set, in order.
+        co_design: The :class:`CoDesign`, when it was run.
+        seconds: Wall time of the whole comparison [s].
+    """
+
+    task: Task
+    rows: tuple[Row, ...]
+    co_design: CoDesign | None
+    seconds: float
+
+    def row(self, label: str) -> Row:
+        """The row of ``label``."""
+        for r in self.rows:
+            if r.label == label:
+                return r
+        raise ParameterError(f"no row {label!r}; rows are {', '.join(r.label for r in self.rows)}", name="label",
+                             value=label)
+
+    def saving(self, label: str, reference: str = "none") -> float:
+        """``1 - effort(label) / effort(reference)``: the fraction of the effort the springs save."""
+        return 1.0 - self.row(label).result.effort / self.row(reference).result.effort
+
+    def table(self) -> str:
+        """The comparison as a Markdown table."""
+        lines = ["| springs | k [N m/rad] | q0 [rad] | effort [N^2 m^2 s] | RMS torque [N m] | peak torque [N m] | "
+                 "motor energy (+work) [J] | abs. work [J] | goal error | iterations | solve time [s] |",
+                 "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        for r in self.rows:
+            m = r.result
+            k = ", ".join(f"{s.stiffness:.3g}" for s in r.springs)
+            q0 = ", ".join(f"{s.rest_angle:.3g}" for s in r.springs)
+            lines.append(f"| {r.label} | {k} | {q0} | {m.effort:.4g} | {m.rms_torque:.4g} | {m.peak_torque:.4g} | "
+                         f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {m.goal_error:.1e} | {m.iterations} | "
+                         f"{m.solve_seconds:.3f} |")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """JSON-ready table, co-design rounds and savings."""
+        return json_compatible({
+            "task": self.task.description, "rows": [r.to_dict() for r in self.rows],
+            "co_design": None if self.co_design is None else self.co_design.to_dict(),
+            "saving_vs_none": {r.label: self.saving(r.label) for r in self.rows},
+            "seconds": self.seconds})
+
+
+def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHOICES, codesign: bool = True,
+                    torque_limit: ArrayLike | None = None, knots: int | None = None, max_iterations: int = 200,
+                    progress: Callable[[str], None] | None = None) -> Comparison:
+    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping."""
+    tell = progress or (lambda message: None)
+    start = time.perf_counter()
+    options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations}
+    rows = []
+    for choice in choices:
+        tell(f"{task.name}: solving with springs '{choice}'")
+        rows.append(evaluate(arm, task, choice, spring_set(arm, task, choice), **options))
+    design = None
+    if codesign:
+        design = co_design(arm, task, progress=tell, **options)
+        rows.append(design.row)
+    return Comparison(task, tuple(rows), design, time.perf_counter() - start)
+
+
+def comparison_figure(comparisons: Sequence[Comparison], path: str) -> str:
+    """One figure: the motor torques of every spring set over time, one column per task; returns ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(comparisons)
+    nv = comparisons[0].task.nv
+    fig, axes = plt.subplots(nv, n, figsize=(5.0 * n, 2.6 * nv), squeeze=False, sharex="col")
+    for c, comp in enumerate(comparisons):
+        for r in comp.rows:
+            m = r.result
+            for j in range(nv):
+                axes[j, c].step(m.t[:-1], m.u[:, j], where="post", label=f"{r.label} ({m.effort:.3g})")
+        axes[0, c].set_title(comp.task.description, fontsize=9)
+        for j in range(nv):
+            axes[j, c].set_ylabel(f"tau{j + 1} [N m]")
+            axes[j, c].grid(alpha=0.3)
+        axes[-1, c].set_xlabel("t [s]")
+        axes[0, c].legend(fontsize=7, title="springs (effort)", title_fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
