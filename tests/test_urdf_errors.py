@@ -50,7 +50,7 @@ CASES = {
     "negative mass": (_swap('<mass value="1.0" />', '<mass value="-1.0" />'),
                       r"link 'link1' has mass -1.0 kg; a mass must be >= 0"),
     "non-finite mass": (_swap('<mass value="1.0" />', '<mass value="nan" />'),
-                        r"link 'link1' mass='nan' is not finite"),
+                        r"link 'link1' mass value='nan' is not finite"),
     "non-numeric origin": (_swap('<origin xyz="1.0 0.0 0.0"', '<origin xyz="1.0 zero 0.0"'),
                            r"joint 'joint2' origin xyz='zero' is not a number"),
     "infinite origin": (_swap('<origin xyz="1.0 0.0 0.0"', '<origin xyz="inf 0.0 0.0"'),

@@ -26,7 +26,7 @@ from .passive import (
     resolve_gravity,
     resolve_springs,
 )
-from .urdf_reader import DEFAULT_MAX_JOINTS, MAX_URDF_BYTES, read_urdf
+from .urdf_reader import DEFAULT_MAX_JOINTS, MAX_URDF_BYTES, read_urdf, triangle_violation
 from .urdf_writer import twolink_urdf
 
 DEFAULT_GRAVITY = 9.81  # [m/s^2], for a URDF (which carries no gravity)
@@ -117,7 +117,7 @@ def _build(
     package_dirs: Sequence[str],
     max_joints: int = DEFAULT_MAX_JOINTS,
 ) -> Arm:
-    desc = read_urdf(text, label, max_joints=max_joints)
+    desc = read_urdf(text, label, max_joints=max_joints, package_dirs=package_dirs)
     try:
         with capture_stderr() as printed:
             model = pin.buildModelFromXML(desc.pinocchio_text)
@@ -132,6 +132,7 @@ def _build(
             source=label,
         )
     _check_derived_quantities(model, label)
+    _check_bodies(model, label)
     by_name = {j.name: j for j in desc.joints}
     names = [model.names[i] for i in range(1, model.njoints)]
     infos = [by_name[n] for n in names]
@@ -174,6 +175,21 @@ def _check_derived_quantities(model: pin.Model, label: str) -> None:
         source=label, element=model.names[heaviest])
 
 
+def _check_bodies(model: pin.Model, label: str) -> None:
+    """Refuse a model in which a joint moves a body (its links, fixed children merged, as
+    Pinocchio simulates it) whose principal moments of inertia violate the triangle
+    inequality: the dynamics would be those of a body that cannot exist."""
+    for j in range(1, model.njoints):
+        moments = triangle_violation(model.inertias[j].inertia)
+        if moments is not None:
+            i1, i2, i3 = moments
+            raise URDFError(
+                f"{label}: the body joint '{model.names[j]}' moves (its links, fixed children merged) has principal "
+                f"moments of inertia {i1:.6g}, {i2:.6g}, {i3:.6g} kg m^2, and {i1:.6g} + {i2:.6g} < {i3:.6g}: "
+                "no rigid body has such an inertia (the triangle inequality); check the links' <inertia>",
+                source=label, element=model.names[j])
+
+
 def load_arm(
     source: Source,
     *,
@@ -181,6 +197,7 @@ def load_arm(
     damping: DampingArg = None,
     gravity: float | None = None,
     max_joints: int = DEFAULT_MAX_JOINTS,
+    package_dirs: Sequence[str | os.PathLike[str]] = (),
 ) -> Arm:
     """Build an :class:`Arm` from a URDF path, URDF text, parameters or ``"erd:NAME"``.
 
@@ -198,6 +215,11 @@ def load_arm(
         max_joints: The most moving joints a URDF may have (default 128, about 100 MB of
             Pinocchio data at most; 300 joints take 1.7 GB), checked before Pinocchio
             sees the text.
+        package_dirs: Folders where the URDF's meshes may be (``package://PKG/PATH`` is
+            ``DIR/PKG/PATH``), searched after the URDF file's own folder (or
+            example-robot-data's). Meshes are read only inside these folders, never through
+            ``..`` or a symbolic link out of them; a visual whose mesh is elsewhere is left
+            out with a :class:`~twolink_pin.errors.URDFWarning`.
 
     Raises:
         URDFError: the URDF is missing, unsafe, malformed or unsupported.
@@ -221,19 +243,20 @@ def load_arm(
         where = "URDF text" if source.lstrip().startswith("<") else "path"
         raise URDFError(f"the {where} contains a NUL character (at offset {source.index(chr(0))}); a URDF is text",
                         source=repr(source[:60]))
+    extra_dirs = tuple(os.fspath(d) for d in package_dirs)
     if source.lstrip().startswith("<"):
         return _build(source, "<URDF text>", springs=springs, damping=damping,
-                      gravity=gravity_value, parameters=None, package_dirs=(), max_joints=max_joints)
+                      gravity=gravity_value, parameters=None, package_dirs=extra_dirs, max_joints=max_joints)
     if source.startswith("erd:"):
         path = _find_erd(source[4:])
-        package_dirs = (str(example_robot_data_dir().parent.parent),)
+        erd_dirs = (str(example_robot_data_dir().parent.parent), *extra_dirs)
         return _build(_read_text(path, source), source, springs=springs, damping=damping,
-                      gravity=gravity_value, parameters=None, package_dirs=package_dirs,
+                      gravity=gravity_value, parameters=None, package_dirs=erd_dirs,
                       max_joints=max_joints)
     path = Path(source)
     text = _read_text(path, str(path))
     return _build(text, str(path), springs=springs, damping=damping,
-                  gravity=gravity_value, parameters=None, package_dirs=(str(path.resolve().parent),),
+                  gravity=gravity_value, parameters=None, package_dirs=(str(path.resolve().parent), *extra_dirs),
                   max_joints=max_joints)
 
 

@@ -10,11 +10,14 @@ that Pinocchio parses: continuous joints become revolute joints with one plain a
 from __future__ import annotations
 
 import math
+import os
 import re
+import stat
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Container
+from collections.abc import Container, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -78,7 +81,9 @@ class URDFDescription:
         joints: The moving joints, in document order.
         root_link: The link with no parent.
         tip_link: The last leaf link of the longest chain (where "the tip" is drawn).
-        mesh_files: Mesh filenames the visuals reference.
+        mesh_files: Mesh filenames the visuals and collisions reference, as written.
+        implicit_world: The root link is :data:`WORLD_LINK`, named as a parent but not
+            declared: the fixed world frame.
     """
 
     source: str
@@ -89,35 +94,63 @@ class URDFDescription:
     root_link: str
     tip_link: str
     mesh_files: tuple[str, ...] = field(default=())
+    implicit_world: bool = False
+
+
+#: The number syntax of the C++ URDF parser (urdfdom's ``strToDouble``: a C++ stream in
+#: the classic locale, which must reach the end of the text): ASCII digits with an
+#: optional sign, decimal point and exponent, after optional leading ASCII whitespace.
+#: Python's ``float()`` reads more (``2_000``, full-width digits, a trailing space or
+#: non-breaking space, ``inf``, ``nan``) where the C++ parser fails and Pinocchio keeps 0
+#: or drops the element, so only this syntax is accepted.
+URDF_NUMBER = re.compile(r"[ \t\n\r]*[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NOT_FINITE_WORDS = re.compile(r"\s*[+-]?(?:inf|infinity|nan)\s*", re.IGNORECASE)
+_SYNTAX_HINT = ("(the URDF parser reads ASCII digits such as 2, -0.5, 1e-3: no '_', no spaces after the number, "
+                "no other digits or spaces)")
+
+
+def urdf_number(text: str) -> float | None:
+    """``text`` as the C++ URDF parser reads it, or None where it would fail.
+
+    The same value as Python's ``float()`` for every text of :data:`URDF_NUMBER` whose
+    value is a finite double; None for every other text (a value beyond the largest
+    double overflows in C++ too).
+    """
+    if not URDF_NUMBER.fullmatch(text):
+        return None
+    value = float(text)
+    return value if math.isfinite(value) else None
 
 
 def _float(source: str, where: str, attr: str, text: str | None, default: float | None = None) -> float:
+    """The number of attribute ``attr`` of element ``where``: :func:`urdf_number`, or a URDFError naming both."""
     if text is None:
         if default is None:
             raise URDFError(f"{source}: {where} has no '{attr}' value", source=source, element=where)
         return default
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise URDFError(
-            f"{source}: {where} {attr}={text!r} is not a number", source=source, element=where
-        ) from err
-    if not math.isfinite(value):
-        raise URDFError(
-            f"{source}: {where} {attr}={text!r} is not finite", source=source, element=where
-        )
-    return value
+    value = urdf_number(text)
+    if value is not None:
+        return value
+    if _NOT_FINITE_WORDS.fullmatch(text):
+        reason = "is not finite"
+    elif URDF_NUMBER.fullmatch(text):
+        reason = "is beyond the largest double"
+    else:
+        reason = f"is not a number {_SYNTAX_HINT}"
+    raise URDFError(f"{source}: {where} {attr}={text!r} {reason}", source=source, element=where)
 
 
 def _vector(source: str, where: str, attr: str, text: str | None, n: int, default: tuple) -> tuple:
+    """``n`` numbers separated by ASCII spaces, as the C++ parser splits them (only on ' ')."""
     if text is None:
         return default
-    parts = text.split()
-    if len(parts) != n:
+    values = tuple(_float(source, where, attr, part) for part in text.split(" ") if part)
+    if len(values) != n:
         raise URDFError(
-            f"{source}: {where} {attr}={text!r} must have {n} numbers", source=source, element=where
+            f"{source}: {where} {attr}={text!r} must have {n} numbers separated by spaces",
+            source=source, element=where,
         )
-    return tuple(_float(source, where, attr, part) for part in parts)
+    return values
 
 
 def screen(text: str, source: str) -> None:
@@ -135,23 +168,53 @@ def screen(text: str, source: str) -> None:
         )
 
 
+def _one(source: str, parent: ET.Element, tag: str, where: str) -> ET.Element | None:
+    """The ``<tag>`` child of ``parent``, or None; two of them are refused (the C++ parser
+    reads the first and silently ignores the rest)."""
+    found = parent.findall(tag)
+    if len(found) > 1:
+        raise URDFError(f"{source}: {where} has {len(found)} <{tag}> elements; it may have one",
+                        source=source, element=where)
+    return found[0] if found else None
+
+
+#: Relative tolerance of the triangle inequality of principal moments of inertia
+#: (``I1 + I2 >= I3``, times the largest moment): room for inertias printed with about
+#: seven significant digits, none for a body that cannot exist.
+TRIANGLE_TOLERANCE = 1e-6
+
+
+def triangle_violation(inertia: np.ndarray) -> tuple[float, float, float] | None:
+    """The principal moments ``(I1, I2, I3)`` [kg m^2] (eigenvalues, ascending) of a
+    symmetric 3x3 rotational ``inertia`` when they violate the triangle inequality
+    ``I1 + I2 >= I3`` (beyond :data:`TRIANGLE_TOLERANCE`), else None.  Every rigid body
+    satisfies it: ``I1 + I2 - I3 = 2 * integral of the squared distance along the third
+    principal axis``."""
+    e1, e2, e3 = (float(e) for e in np.linalg.eigvalsh(np.asarray(inertia, dtype=float)))
+    return (e1, e2, e3) if e1 + e2 < e3 - TRIANGLE_TOLERANCE * e3 else None
+
+
 def _check_inertial(source: str, link: ET.Element) -> None:
-    """Check a link's optional ``<inertial>``: origin, mass >= 0 [kg], positive semi-definite inertia [kg m^2]."""
+    """Check a link's optional ``<inertial>``: origin, mass >= 0 [kg], an inertia [kg m^2]
+    that is positive semi-definite.  Principal moments that violate the triangle
+    inequality (no rigid body has them) are warned about here: the body a joint moves,
+    fixed children merged, may still be physical, and :func:`~twolink_pin.loading.load_arm`
+    refuses the arm when it is not."""
     name = link.get("name")
-    inertial = link.find("inertial")
+    where = f"link '{name}'"
+    inertial = _one(source, link, "inertial", where)
     if inertial is None:
         return
-    where = f"link '{name}'"
-    _check_origin(source, inertial.find("origin"), where + " inertial origin")
-    mass_el = inertial.find("mass")
-    mass = _float(source, where, "mass", None if mass_el is None else mass_el.get("value"), 0.0)
+    _check_origin(source, _one(source, inertial, "origin", where + " inertial"), where + " inertial origin")
+    mass_el = _one(source, inertial, "mass", where + " inertial")
+    mass = _float(source, where + " mass", "value", None if mass_el is None else mass_el.get("value"), 0.0)
     if mass < 0.0:
         raise URDFError(
             f"{source}: {where} has mass {mass!r} kg; a mass must be >= 0",
             source=source,
             element=name,
         )
-    inertia_el = inertial.find("inertia")
+    inertia_el = _one(source, inertial, "inertia", where + " inertial")
     if inertia_el is None:
         return
     keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
@@ -164,23 +227,37 @@ def _check_inertial(source: str, link: ET.Element) -> None:
         ]
     )
     eig = np.linalg.eigvalsh(tensor)
+    listed = ", ".join(f"{e:.6g}" for e in eig)
     scale = max(1.0, float(np.abs(tensor).max()))
     if eig.min() < -1e-12 * scale:
         raise URDFError(
-            f"{source}: {where} inertia is not positive semi-definite "
-            f"(eigenvalues {', '.join(f'{e:.6g}' for e in eig)} kg m^2)",
+            f"{source}: {where} inertia is not positive semi-definite (eigenvalues {listed} kg m^2)",
             source=source,
             element=name,
         )
+    moments = triangle_violation(tensor)
+    if moments is not None:
+        _warn(f"{source}: {where} inertia violates the triangle inequality: principal moments {listed} kg m^2, "
+              f"and {moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g} (no rigid body has such an inertia)")
+
+
+def _spring_value(source: str, block: ET.Element, tag: str, where: str) -> float | None:
+    """The number of the one ``<tag>`` of a ``<gazebo>`` block, None without one."""
+    element = _one(source, block, tag, where)
+    if element is None:
+        return None
+    # Element text: surrounding ASCII whitespace (pretty printing) is not part of the number.
+    return _float(source, where, tag, (element.text or "").strip(" \t\n\r"))
 
 
 def _springs(source: str, root: ET.Element, joint_names: set[str]) -> dict[str, Spring]:
-    """The springs of the Gazebo ``springStiffness`` [N m/rad] and ``springReference`` [rad] tags, by joint."""
+    """The springs of the Gazebo ``springStiffness`` [N m/rad] and ``springReference`` [rad] tags, by joint.
+
+    One ``<gazebo>`` block per joint carries them, each tag at most once.
+    """
     springs: dict[str, Spring] = {}
     for gz in root.findall("gazebo"):
-        k_el = gz.find("springStiffness")
-        q0_el = gz.find("springReference")
-        if k_el is None and q0_el is None:
+        if gz.find("springStiffness") is None and gz.find("springReference") is None:
             continue
         ref = gz.get("reference")
         if ref not in joint_names:
@@ -191,10 +268,15 @@ def _springs(source: str, root: ET.Element, joint_names: set[str]) -> dict[str, 
                 element=ref,
             )
         where = f"joint '{ref}' spring"
-        k = _float(source, where, "springStiffness", None if k_el is None else (k_el.text or "").strip(), 0.0)
-        q0 = _float(
-            source, where, "springReference", None if q0_el is None else (q0_el.text or "").strip(), 0.0
-        )
+        if ref in springs:
+            raise URDFError(
+                f"{source}: {where}: two <gazebo reference='{ref}'> blocks carry spring tags; put "
+                "springStiffness and springReference in one block",
+                source=source, element=ref,
+            )
+        k = _spring_value(source, gz, "springStiffness", where)
+        q0 = _spring_value(source, gz, "springReference", where)
+        k, q0 = (0.0 if k is None else k), (0.0 if q0 is None else q0)
         if k < 0.0:
             raise URDFError(
                 f"{source}: {where} stiffness {k!r} N m/rad is negative; a spring needs k >= 0",
@@ -214,9 +296,10 @@ def _parse(text: str, source: str, max_joints: int = DEFAULT_MAX_JOINTS) -> ET.E
         root = ET.fromstring(text)
     except ET.ParseError as err:
         raise URDFError(f"{source}: not well-formed XML ({err})", source=source) from err
+    _check_nesting(source, root)
+    _drop_default_namespace(root)
     if root.tag != "robot":
         raise URDFError(f"{source}: root element is <{root.tag}>, expected <robot>", source=source)
-    _check_nesting(source, root)
     links, joints = root.findall("link"), root.findall("joint")
     if len(links) + len(joints) > MAX_ELEMENTS:
         raise URDFError(f"{source}: {len(links)} links and {len(joints)} joints, more than the {MAX_ELEMENTS} "
@@ -240,12 +323,26 @@ def _check_nesting(source: str, root: ET.Element) -> None:
         stack.extend((child, depth + 1) for child in element)
 
 
+def _drop_default_namespace(root: ET.Element) -> None:
+    """Read ``<robot xmlns="URI">`` (Drake's URDFs) as the C++ parser does, which ignores
+    namespaces: elements of the root's own namespace lose it (in place).  Elements of
+    other namespaces (``<drake:joint>``) keep theirs, so they stay unknown and ignored."""
+    if not root.tag.startswith("{"):
+        return
+    prefix = root.tag[: root.tag.index("}") + 1]
+    for element in root.iter():
+        if isinstance(element.tag, str) and element.tag.startswith(prefix):
+            element.tag = element.tag[len(prefix):]
+
+
 def _links(source: str, root: ET.Element) -> dict[str, ET.Element]:
-    """The ``<link>`` elements by name, each named once, with valid inertials; at least one."""
+    """The ``<link>`` elements by name, each named once, with valid inertials, visuals and
+    collisions; at least one."""
     links: dict[str, ET.Element] = {}
     for link in root.findall("link"):
         links[_new_name(source, link, "link", links)] = link
         _check_inertial(source, link)
+        _check_shapes(source, link)
     if not links:
         raise URDFError(f"{source}: URDF has no <link>", source=source)
     return links
@@ -269,6 +366,8 @@ def _joints(
         seen_joints.add(name)
         jtype = _joint_type(source, joint, name)
         where = f"joint '{name}'"
+        for tag in _JOINT_CHILDREN:
+            _one(source, joint, tag, where)
         parent, child = _joint_links(source, joint, where, links, parent_of)
         parent_of[child] = parent
         children[parent].append(child)
@@ -276,6 +375,47 @@ def _joints(
         if jtype != "fixed":
             joints.append(_moving_joint(source, joint, jtype, parent, child))
     return joints, parent_of, children
+
+
+#: The children a ``<joint>`` has at most once (the C++ parser reads only the first).
+_JOINT_CHILDREN = ("origin", "parent", "child", "axis", "limit", "dynamics", "mimic", "calibration",
+                   "safety_controller")
+#: Shapes of ``<geometry>`` and their numeric attributes: (attribute, count) pairs.
+_SHAPES: dict[str, tuple[tuple[str, int], ...]] = {
+    "box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)), "sphere": (("radius", 1),),
+    "capsule": (("radius", 1), ("length", 1)), "mesh": (("scale", 3),),
+}
+
+
+def _check_shapes(source: str, link: ET.Element) -> None:
+    """Check each ``<visual>`` and ``<collision>`` of ``link`` as the C++ parser reads it:
+    one origin (finite xyz [m], rpy [rad]), one geometry of one shape whose sizes [m] are
+    numbers, a colour of four numbers."""
+    name = link.get("name")
+    counts = {"visual": 0, "collision": 0}
+    for shape_el in link:
+        if shape_el.tag not in counts:
+            continue
+        counts[shape_el.tag] += 1
+        label = shape_el.get("name")
+        where = f"link '{name}' {shape_el.tag} {counts[shape_el.tag]}" + (f" '{label}'" if label else "")
+        _check_origin(source, _one(source, shape_el, "origin", where), where + " origin")
+        geometry = _one(source, shape_el, "geometry", where)
+        shapes = [] if geometry is None else [g for g in geometry if isinstance(g.tag, str)]
+        if len(shapes) > 1:
+            raise URDFError(f"{source}: {where} geometry has {len(shapes)} shapes "
+                            f"({', '.join(f'<{g.tag}>' for g in shapes)}); it may have one",
+                            source=source, element=name)
+        for shape in shapes:
+            for attr, n in _SHAPES.get(shape.tag, ()):
+                if n == 1:
+                    _float(source, f"{where} {shape.tag}", attr, shape.get(attr), 0.0)
+                else:
+                    _vector(source, f"{where} {shape.tag}", attr, shape.get(attr), n, (1.0,) * n)
+        material = _one(source, shape_el, "material", where)
+        colour = None if material is None else _one(source, material, "color", where + " material")
+        if colour is not None:
+            _vector(source, where + " material color", "rgba", colour.get("rgba"), 4, (1.0,) * 4)
 
 
 def _new_name(source: str, element: ET.Element, kind: str, seen: Container[str]) -> str:
@@ -373,6 +513,12 @@ def _limits(source: str, joint: ET.Element, where: str, jtype: str) -> tuple[flo
             )
         lower = _float(source, where + " limit", "lower", limit.get("lower"), 0.0)
         upper = _float(source, where + " limit", "upper", limit.get("upper"), 0.0)
+        if lower > upper:
+            raise URDFError(
+                f"{source}: {where} limit lower={limit.get('lower')!r} is above upper={limit.get('upper')!r} "
+                f"({lower:g} > {upper:g} rad); expected lower <= upper",
+                source=source, element=joint.get("name"),
+            )
     if limit is not None:
         for attr in ("effort", "velocity"):
             _float(source, where + " limit", attr, limit.get(attr), 0.0)
@@ -438,16 +584,101 @@ def _with_springs(source: str, root: ET.Element, joints: list[JointInfo]) -> lis
     return [replace(j, spring=springs.get(j.name)) for j in joints]
 
 
+def _warn(message: str) -> None:
+    """A :class:`URDFWarning` from :func:`read_urdf`, shown at the caller of ``load_arm``."""
+    warnings.warn(message, URDFWarning, stacklevel=6)  # this, the check, read_urdf, _build, load_arm
+    # (deeper checks, such as an inertial's, point a frame or two further in: cosmetic)
+
+
 def _warn_friction(source: str, joints: list[JointInfo]) -> None:
     """Warn (:class:`URDFWarning`) for each joint whose Coulomb friction [N m] will be ignored."""
     for j in joints:
         if j.friction != 0.0:
-            warnings.warn(
-                f"{source}: joint '{j.name}' has friction {j.friction!r} N m, which a smooth "
-                "simulation cannot honour; it is ignored (damping is kept)",
-                URDFWarning,
-                stacklevel=5,  # the caller of load_arm: this, read_urdf, _build, load_arm, the caller
-            )
+            _warn(f"{source}: joint '{j.name}' has friction {j.friction!r} N m, which a smooth "
+                  "simulation cannot honour; it is ignored (damping is kept)")
+
+
+def _warn_mimic(source: str, root: ET.Element, joints: list[JointInfo]) -> None:
+    """Warn (:class:`URDFWarning`) for each moving joint with a ``<mimic>``: the coupling is
+    not modelled, so the joint moves on its own (one more degree of freedom than the
+    robot has).  A warning, not a refusal: the rest of the arm is read right, and a
+    user who fixes or couples the joint knows which one it is."""
+    moving = {j.name for j in joints}
+    for joint in root.findall("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and joint.get("name") in moving:
+            _warn(f"{source}: joint '{joint.get('name')}' has <mimic joint={mimic.get('joint')!r}>, which is "
+                  "ignored: coupled joints are not modelled, so it moves as an independent joint")
+
+
+def resolve_mesh(filename: str, package_dirs: Sequence[str | os.PathLike[str]]) -> Path:
+    """The file a URDF mesh ``filename`` names, found only inside ``package_dirs``.
+
+    ``package://PKG/PATH`` and a relative ``PATH`` are looked up under each folder in turn
+    (``DIR/PKG/PATH``, ``DIR/PATH``); ``file:///ABS`` and an absolute path are taken as
+    they are.  Whatever the form, the file must be a regular file whose real path (every
+    symbolic link followed) lies inside one of the folders, and the name may not step up
+    with ``..``; other schemes (``http://``, ``model://``) are refused.
+
+    Raises:
+        URDFError: the mesh cannot be resolved inside the folders (the message says why).
+    """
+    scheme, sep, rest = filename.partition("://")
+    if not sep:
+        scheme, rest = "", filename
+    if scheme not in ("", "package", "file"):
+        raise URDFError(f"mesh {filename!r}: the scheme '{scheme}://' is not supported (package://, file:// "
+                        "or a path)", element=filename)
+    if not rest:
+        raise URDFError(f"mesh {filename!r}: the mesh has no file name", element=filename)
+    if ".." in rest.replace("\\", "/").split("/"):
+        raise URDFError(f"mesh {filename!r}: a mesh path may not step up with '..' (meshes are read only "
+                        "inside the package folders)", element=filename)
+    roots = [Path(os.path.realpath(d)) for d in package_dirs]
+    if not roots:
+        raise URDFError(f"mesh {filename!r}: no package folders to look in (pass package_dirs=)", element=filename)
+    if scheme == "file" or (scheme == "" and os.path.isabs(rest)):
+        if not os.path.isabs(rest):
+            raise URDFError(f"mesh {filename!r}: a file:// mesh needs an absolute path", element=filename)
+        candidates = [Path(rest)]
+    else:
+        candidates = [Path(d) / rest.lstrip("/") for d in package_dirs]
+    for candidate in candidates:
+        if not os.path.lexists(candidate):
+            continue
+        real = Path(os.path.realpath(candidate))
+        if not any(real == r or r in real.parents for r in roots):
+            raise URDFError(f"mesh {filename!r}: {candidate} lies outside the package folders "
+                            f"({', '.join(map(str, roots))}), through a symbolic link or an absolute path; "
+                            "it is not read", element=filename)
+        try:
+            info = real.stat()
+        except OSError as err:
+            raise URDFError(f"mesh {filename!r}: {candidate} cannot be read ({err.strerror})",
+                            element=filename) from err
+        if not stat.S_ISREG(info.st_mode):
+            raise URDFError(f"mesh {filename!r}: {candidate} is not a regular file", element=filename)
+        return real
+    raise URDFError(f"mesh {filename!r}: not found in the package folders ({', '.join(map(str, roots))})",
+                    element=filename)
+
+
+def _resolve_meshes(source: str, root: ET.Element, package_dirs: Sequence[str | os.PathLike[str]]) -> None:
+    """Give every mesh of a ``<visual>`` or ``<collision>`` the real path :func:`resolve_mesh`
+    finds, so Pinocchio reads that file and no other (in place); a visual or collision
+    whose mesh it refuses is removed, with a :class:`URDFWarning` naming the mesh."""
+    for link in root.findall("link"):
+        for shape_el in [e for e in link if e.tag in ("visual", "collision")]:
+            geometry = shape_el.find("geometry")
+            mesh = None if geometry is None else geometry.find("mesh")
+            if mesh is None:
+                continue
+            filename = mesh.get("filename", "")
+            try:
+                mesh.set("filename", str(resolve_mesh(filename, package_dirs)))
+            except URDFError as err:
+                link.remove(shape_el)
+                _warn(f"{source}: link '{link.get('name')}' {shape_el.tag}: {err}; that {shape_el.tag} is left out")
 
 
 def _pinocchio_text(root: ET.Element) -> str:
@@ -469,21 +700,55 @@ def _pinocchio_text(root: ET.Element) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS) -> URDFDescription:
+#: The link a URDF may name as a parent without declaring it: the fixed world frame
+#: (Drake's, Gazebo's and ROS tutorials' convention).
+WORLD_LINK = "world"
+
+
+def _declare_world(root: ET.Element, links: dict[str, ET.Element]) -> bool:
+    """Declare :data:`WORLD_LINK` (a link with no inertia, in place) when joints name it as
+    a parent but the URDF does not declare it, and no joint names it as a child.  Returns
+    whether it did."""
+    if WORLD_LINK in links:
+        return False
+    roles = [(role, j.find(role)) for j in root.findall("joint") for role in ("parent", "child")]
+    named = {role for role, el in roles if el is not None and el.get("link") == WORLD_LINK}
+    if named != {"parent"}:
+        return False
+    world = ET.Element("link", {"name": WORLD_LINK})
+    root.insert(0, world)
+    links[WORLD_LINK] = world
+    return True
+
+
+def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS,
+              package_dirs: Sequence[str | os.PathLike[str]] = ()) -> URDFDescription:
     """Screen, parse and validate URDF ``text``; ``source`` names it in messages.
 
     ``max_joints`` caps the moving joints (:data:`DEFAULT_MAX_JOINTS`), checked before
-    Pinocchio sees the text.
+    Pinocchio sees the text.  Meshes are resolved inside ``package_dirs`` only (see
+    :func:`resolve_mesh`); a visual whose mesh is not is left out, with a warning.  A
+    parent link ``world`` that the URDF does not declare is the fixed world frame.
+
+    Raises:
+        URDFError: the text is unsafe, malformed, or describes what the library refuses.
+
+    Warns:
+        URDFWarning: content that is read but not honoured (friction, ``<mimic>``, a mesh
+            outside the package folders).
     """
     root = _parse(text, source, max_joints)
     links = _links(source, root)
+    implicit_world = _declare_world(root, links)
     joints, parent_of, children = _joints(source, root, links)
     root_link = _root_link(source, links, parent_of)
     _require_moving_joint(source, joints)
     tip_link = _tip_link(source, links, children, root_link)
     joints = _with_springs(source, root, joints)
     _warn_friction(source, joints)
+    _warn_mimic(source, root, joints)
     mesh_files = tuple(m.get("filename", "") for link in links.values() for m in link.iter("mesh"))
+    _resolve_meshes(source, root, package_dirs)
     return URDFDescription(
         source=source,
         text=text,
@@ -493,4 +758,5 @@ def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS) -
         root_link=root_link,
         tip_link=tip_link,
         mesh_files=mesh_files,
+        implicit_world=implicit_world,
     )
