@@ -8,6 +8,14 @@ created with ``os.open(..., 0o666)``, so the kernel applies the umask (or the fo
 default ACL) at creation, exactly as it does for ``open``.  Nothing here sets the
 umask: it is one value for the whole process, and setting it even for a moment would
 race with other threads creating files.
+
+Temporaries are named ``.NAME.twolink-partial.PID.RANDOM.tmp`` (NAME cut to
+:data:`_NAME_KEPT` characters), so a user who finds one after a crash knows what it
+was and which process wrote it.  Each save first removes the temporaries of the same
+target whose writing process is gone (a save killed with SIGKILL or a power cut cannot
+remove its own); a temporary of a live process is never touched.  A name no file can
+have (a NUL, an empty name, more than 255 bytes, or an existing folder) is refused with
+:class:`~twolink_pin.errors.OutputPathError` before anything is written.
 """
 
 from __future__ import annotations
@@ -15,14 +23,20 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import secrets
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+from .errors import OutputPathError
+
 #: How a temporary file is opened: a new file only (never an existing one or a symlink).
 _CREATE_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
 _NAME_ATTEMPTS = 100
+_MARK = "twolink-partial"  #: the word every temporary's name carries
+_NAME_KEPT = 200  #: [characters] of the target's name kept in a temporary's name (255 bytes at most in all)
+_MAX_NAME_BYTES = 255  #: longest file name (bytes) of the usual file systems
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], object], *, binary: bool) -> Path:
@@ -31,11 +45,15 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], object], *,
 
     Raises:
         FileNotFoundError: the folder of ``path`` does not exist.
+        OutputPathError: ``path`` is a name no file can have, or an existing folder.
     """
-    path = Path(path)
+    path = check_output_name(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(f"folder {folder} does not exist")
+    if path.is_dir():
+        raise OutputPathError(f"{path}: is a folder; give a file name to write", path=str(path))
+    remove_stale_temporaries(path)
     fd, tmp = _create_temporary(folder, path.name)
     try:
         mode = "wb" if binary else "w"
@@ -62,11 +80,87 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return atomic_write(path, lambda fh: fh.write(data), binary=True)
 
 
+def check_output_name(path: str | os.PathLike) -> Path:
+    """``path`` as a :class:`~pathlib.Path` once its name is one a file can have.
+
+    Raises:
+        OutputPathError: a NUL character, an empty name (``""``, ``"."``, ``".."``) or
+            a final name over 255 bytes; the message names the path.
+    """
+    text = os.fspath(path)
+    if isinstance(text, bytes):
+        text = os.fsdecode(text)
+    if "\0" in text:
+        raise OutputPathError(f"{text!r}: an output path cannot contain a NUL character "
+                              f"(at character {text.index(chr(0))})", path=text)
+    out = Path(text)
+    if not text or out.name in ("", ".", ".."):
+        raise OutputPathError(f"{text!r}: not a file name to write", path=text)
+    size = len(os.fsencode(out.name))
+    if size > _MAX_NAME_BYTES:
+        raise OutputPathError(f"{text[:60]}...: the file name is {size} bytes, longer than the "
+                              f"{_MAX_NAME_BYTES} a file system allows", path=text)
+    return out
+
+
+def _prefix(name: str) -> str:
+    return f".{name[:_NAME_KEPT]}.{_MARK}."
+
+
+_TAIL = re.compile(r"^(\d+)\.[0-9a-f]+\.tmp$")
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this machine (signal 0 checks without sending)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):  # OverflowError: no pid is that large
+        return False
+    except PermissionError:  # another user's process: alive
+        return True
+    return True
+
+
+def stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """The temporaries of target ``path`` left by processes that are gone (regular
+    files only, never a symlink; a temporary of a live process is not stale)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    prefix = _prefix(path.name)
+    found = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return []
+    for entry in entries:
+        if not entry.name.startswith(prefix):
+            continue
+        match = _TAIL.match(entry.name[len(prefix):])
+        if match is None or _alive(int(match.group(1))):
+            continue
+        with contextlib.suppress(OSError):
+            if entry.is_file(follow_symlinks=False):
+                found.append(folder / entry.name)
+    return found
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Remove :func:`stale_temporaries` of ``path``; returns those removed."""
+    removed = []
+    for tmp in stale_temporaries(path):
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+            removed.append(tmp)
+    return removed
+
+
 def _create_temporary(folder: Path, name: str) -> tuple[int, Path]:
-    """A new empty file ``.NAME.RANDOM.tmp`` in ``folder``, open for writing, with the mode
-    ``open`` would give it (0666 less the umask)."""
+    """A new empty file ``.NAME.twolink-partial.PID.RANDOM.tmp`` in ``folder``, open for
+    writing, with the mode ``open`` would give it (0666 less the umask)."""
     for _ in range(_NAME_ATTEMPTS):
-        tmp = folder / f".{name}.{secrets.token_hex(6)}.tmp"
+        tmp = folder / f"{_prefix(name)}{os.getpid()}.{secrets.token_hex(4)}.tmp"
         with contextlib.suppress(FileExistsError):
             return os.open(tmp, _CREATE_FLAGS, 0o666), tmp
     raise FileExistsError(errno.EEXIST, f"no unused temporary file name for {name} after {_NAME_ATTEMPTS} tries",

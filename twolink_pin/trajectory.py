@@ -3,7 +3,10 @@ metadata that lets it be replayed and re-simulated without the original files.""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,6 +20,7 @@ from .checks import FloatArray
 from .energy import Energy
 from .errors import TrajectoryFileError, TwoLinkError
 from .loading import rebuild_arm
+from .parameters import TwoLinkParameters
 
 
 @dataclass(frozen=True)
@@ -74,41 +78,84 @@ class TrajectoryMetadata:
     def from_dict(cls, raw: dict[str, Any], path: str | os.PathLike = "trajectory") -> TrajectoryMetadata:
         """The inverse of :meth:`to_dict`, checking every field (``raw`` is untrusted).
 
+        The keys must be those :meth:`to_dict` writes (``has_torque`` and ``extra`` may be
+        missing); each value must have its type, ``parameters`` the fields of
+        :class:`~twolink_pin.parameters.TwoLinkParameters`, and ``source`` at most
+        :data:`MAX_SOURCE_LENGTH` characters.
+
         Raises:
-            TrajectoryFileError: a field is missing or malformed, naming ``path``.
+            TrajectoryFileError: a key is missing, unknown or of the wrong type, naming
+                the key and ``path``.
         """
-        try:
-            names = raw["joint_names"]
-            if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-                raise trajectory_io.bad_file(path, "metadata joint_names must be a list of strings")
-            parameters = raw["parameters"]
-            if parameters is not None:
-                parameters = {str(k): float(v) for k, v in parameters.items()}
-            meta = cls(
-                joint_names=tuple(names),
-                urdf=str(raw["urdf"]),
-                source=str(raw["source"]),
-                parameters=parameters,
-                stiffness=tuple(float(x) for x in raw["stiffness"]),
-                rest_angles=tuple(float(x) for x in raw["rest_angles"]),
-                damping=tuple(float(x) for x in raw["damping"]),
-                gravity=float(raw["gravity"]),
-                method=str(raw["method"]),
-                rtol=float(raw["rtol"]),
-                atol=float(raw["atol"]),
-                has_torque=bool(raw.get("has_torque", False)),
-                extra=dict(raw.get("extra", {})),
-            )
-        except KeyError as err:
-            raise trajectory_io.bad_file(path, f"metadata lacks the field {err.args[0]!r}") from err
-        except (TypeError, ValueError, AttributeError) as err:
-            raise trajectory_io.bad_file(path, f"metadata has a malformed value ({err})") from err
-        nv = len(meta.joint_names)
-        for name in ("stiffness", "rest_angles", "damping"):
-            if len(getattr(meta, name)) != nv:
-                raise trajectory_io.bad_file(path, f"metadata {name} has {len(getattr(meta, name))} entries "
-                                                   f"for {nv} joints")
-        return meta
+        def bad(what: str) -> TrajectoryFileError:
+            return trajectory_io.bad_file(path, f"metadata {what}")
+
+        if not isinstance(raw, dict):
+            raise bad("is not a JSON object")
+        unknown = sorted(set(raw) - set(_METADATA_KEYS))
+        if unknown:
+            raise bad(f"has unknown key(s) {', '.join(map(repr, unknown))}; expected {', '.join(_METADATA_KEYS)}")
+        missing = [k for k in _METADATA_KEYS if k not in raw and k not in ("has_torque", "extra")]
+        if missing:
+            raise bad(f"lacks the field {missing[0]!r}")
+        names = raw["joint_names"]
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise bad("joint_names must be a list of strings")
+        for key in ("urdf", "source", "method"):
+            if not isinstance(raw[key], str):
+                raise bad(f"{key!r} must be a string, got {type(raw[key]).__name__}")
+        if len(raw["source"]) > MAX_SOURCE_LENGTH or "\0" in raw["source"]:
+            raise bad(f"'source' must be a name or path of at most {MAX_SOURCE_LENGTH} characters without NUL, "
+                      f"got {len(raw['source'])} characters")
+        parameters = raw["parameters"]
+        if parameters is not None:
+            if not isinstance(parameters, dict):
+                raise bad(f"'parameters' must be an object or null, got {type(parameters).__name__}")
+            fields = [f.name for f in dataclasses.fields(TwoLinkParameters)]
+            extra_keys = sorted(set(parameters) - set(fields))
+            if extra_keys:
+                raise bad(f"'parameters' has unknown key(s) {', '.join(map(repr, extra_keys))}; "
+                          f"expected {', '.join(fields)}")
+            lacking = [f for f in fields if f not in parameters]
+            if lacking:
+                raise bad(f"'parameters' lacks {', '.join(map(repr, lacking))}")
+            parameters = {k: _number(parameters[k], f"parameters.{k}", bad) for k in fields}
+        nv = len(names)
+        vectors = {}
+        for key in ("stiffness", "rest_angles", "damping"):
+            value = raw[key]
+            if not isinstance(value, list):
+                raise bad(f"{key!r} must be a list of numbers, got {type(value).__name__}")
+            if len(value) != nv:
+                raise bad(f"{key} has {len(value)} entries for {nv} joints")
+            vectors[key] = tuple(_number(x, f"{key}[{i}]", bad) for i, x in enumerate(value))
+        has_torque = raw.get("has_torque", False)
+        if not isinstance(has_torque, bool):
+            raise bad(f"'has_torque' must be true or false, got {has_torque!r:.40}")
+        extra = raw.get("extra", {})
+        if not isinstance(extra, dict):
+            raise bad(f"'extra' must be an object, got {type(extra).__name__}")
+        return cls(
+            joint_names=tuple(names), urdf=raw["urdf"], source=raw["source"], parameters=parameters,
+            stiffness=vectors["stiffness"], rest_angles=vectors["rest_angles"], damping=vectors["damping"],
+            gravity=_number(raw["gravity"], "gravity", bad), method=raw["method"],
+            rtol=_number(raw["rtol"], "rtol", bad), atol=_number(raw["atol"], "atol", bad),
+            has_torque=has_torque, extra=dict(extra),
+        )
+
+
+#: The keys of the metadata object, in the order :meth:`TrajectoryMetadata.to_dict` writes them.
+_METADATA_KEYS = ("joint_names", "urdf", "source", "parameters", "stiffness", "rest_angles", "damping", "gravity",
+                  "method", "rtol", "atol", "has_torque", "extra")
+#: [characters] longest recorded ``source`` (a path or ``erd:NAME``; the system's PATH_MAX is 4096).
+MAX_SOURCE_LENGTH = 4096
+
+
+def _number(value: Any, key: str, bad: Callable[[str], TrajectoryFileError]) -> float:
+    """A JSON number of the metadata as a finite float (not a bool, not a string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+        raise bad(f"{key!r} must be a finite number, got {value!r:.40}")
+    return float(value)
 
 
 def _frozen(x: ArrayLike) -> FloatArray:
@@ -229,15 +276,18 @@ class Trajectory:
         return trajectory_io.write(path, header, self.arrays(), self.joint_names)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, arm: Arm | None = None) -> Trajectory:
+    def load(cls, path: str | os.PathLike, arm: Arm | None = None, *, max_bytes: int | None = None) -> Trajectory:
         """Read a ``.npz`` or ``.csv`` trajectory file.
 
         When ``arm`` is given, the file must have been recorded on the same joints.
+        ``max_bytes`` raises the size limit of an untrusted file (default 1 GiB for
+        ``.npz``, 256 MiB for ``.csv``; see :mod:`twolink_pin.trajectory_io`).
 
         Raises:
-            TrajectoryFileError: missing, corrupt or pickled file, or another arm's.
+            TrajectoryFileError: missing, corrupt, oversized or pickled file, metadata
+                of the wrong schema, or another arm's.
         """
-        raw = trajectory_io.read(path)
+        raw = trajectory_io.read(path, max_bytes=max_bytes)
         meta = TrajectoryMetadata.from_dict(raw.header["metadata"], path)
         a = raw.arrays
         trajectory = cls(
@@ -276,8 +326,8 @@ class Trajectory:
         try:
             arm = rebuild_arm(urdf=m.urdf, source=m.source, parameters=m.parameters, stiffness=m.stiffness,
                               rest_angles=m.rest_angles, damping=m.damping, gravity=m.gravity)
-        except TwoLinkError as err:
-            raise TrajectoryFileError(f"the recorded arm ({m.source}) cannot be rebuilt: {err}") from err
+        except (TwoLinkError, OSError, ValueError, TypeError) as err:  # OSError: a source no file can have
+            raise TrajectoryFileError(f"the recorded arm ({m.source:.200}) cannot be rebuilt: {err}") from err
         if tuple(arm.joint_names) != tuple(m.joint_names):
             raise TrajectoryFileError(
                 f"the recorded arm ({m.source}) rebuilds with joints {', '.join(arm.joint_names)}, "

@@ -19,7 +19,7 @@ import numpy as np
 from .._atomic import write_text
 from ..arm import Arm
 from ..checks import json_compatible
-from ..errors import ParameterError, StateError, TwoLinkWarning
+from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
 from ..loading import load_arm
 from ..numbers import parse_number as number
 from ._common import add_arm_arguments, arm_overrides, resolve_source
@@ -135,9 +135,16 @@ def load(args: argparse.Namespace) -> Arm:
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:
-    """Write ``data`` as JSON through a temporary file and a rename."""
+    """Write ``data`` as JSON through a temporary file and a rename.
+
+    Raises:
+        OutputPathError: the folder of ``path`` does not exist (it is not created: a
+            mistyped folder should not appear), or the name is not one a file can have.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
     return write_text(path, json.dumps(json_compatible(data), indent=2, allow_nan=False) + "\n")
 
 
