@@ -8,7 +8,10 @@ import warnings
 
 import numpy as np
 
+from ..arm import Arm
+from ..energy import welded_gravity_energy
 from ..loading import load_arm
+from ..urdf_reader import WORLD_LINK, read_urdf
 from ._common import add_arm_arguments, arm_overrides
 
 
@@ -35,12 +38,18 @@ def run(args: argparse.Namespace) -> int:
     q = np.zeros(arm.nv)
     static = arm.inverse_dynamics(q, q, q)
     joints = arm.describe()
+    root, implicit_world = _root_link(arm)
+    welded_mass = float(arm.model.inertias[0].mass)
     if args.json:
         print(json.dumps({
             "source": arm.source,
             "gravity": arm.gravity,
             "total_mass": arm.total_mass(),
             "tip_frame": arm.tip_frame,
+            "root_link": root,
+            "undeclared_world_link": implicit_world,
+            "welded_mass": welded_mass,
+            "welded_gravity_energy": welded_gravity_energy(arm),
             "joints": [
                 {
                     "name": j.name, "type": j.type, "axis": j.axis, "child_link": j.child_link,
@@ -57,6 +66,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"joints      {arm.nv}  (tip frame: {arm.tip_frame})")
     print(f"gravity     {arm.gravity:g} m/s^2 along world -z")
     print(f"total mass  {arm.total_mass():.6g} kg")
+    if implicit_world:
+        print(f"root link   {root} (not declared in the URDF: taken as the fixed world frame)")
+    else:
+        print(f"root link   {root} (fixed to the world)")
+    if welded_mass > 0.0:
+        print(f"welded      {welded_mass:.6g} kg fixed to the world, not in the total mass; their gravity energy "
+              f"{welded_gravity_energy(arm):.6g} J is left out of Energy.gravity (Energy.with_welded_bodies adds it)")
     header = (f"{'joint':<20} {'type':<10} {'axis':<16} {'mass [kg]':>10} {'com [m]':<26} "
               f"{'Izz_c [kg m^2]':>14} {'k [N m/rad]':>12} {'q0 [rad]':>10} {'d [N m s/rad]':>14} "
               f"{'tau(q=0) [N m]':>15}")
@@ -75,3 +91,11 @@ def run(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"warning: {w.message}")
     return 0
+
+
+def _root_link(arm: Arm) -> tuple[str, bool]:
+    """The arm's root link, and whether it is an undeclared ``world`` (the fixed world frame)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # already reported when the arm was loaded
+        desc = read_urdf(arm.urdf, arm.source, max_joints=max(arm.nv, 1))
+    return desc.root_link, desc.implicit_world and desc.root_link == WORLD_LINK
