@@ -33,6 +33,7 @@ from .. import closed_form
 from ..arm import Arm
 from ..energy import Energy
 from ..errors import StateError
+from .limits import check_threads
 
 BACKENDS = ("auto", "compiled", "closed-form", "pinocchio")
 
@@ -294,8 +295,7 @@ def make_backend(
         raise StateError(
             f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}", name="backend", value=backend,
         )
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise StateError(f"threads must be an integer >= 1, got {threads!r}", name="threads", value=threads)
+    threads = check_threads(threads)
     if backend == "auto":
         if arm.parameters is None:
             backend = "pinocchio"

@@ -17,6 +17,7 @@ from ..checks import integer
 from ..energy import Energy
 from ..errors import StateError
 from ..time_step import check_time_step
+from .adaptive import ADAPTIVE_METHODS, simulate_adaptive
 from .backends import (
     CLOSED_FORM_MIN_ROWS_PER_THREAD,
     ClosedFormBackend,
@@ -26,6 +27,7 @@ from .backends import (
 )
 from .chunking import chunk_rows, chunks
 from .integrators import INTEGRATORS, Integrator, Rates
+from .limits import check_output_memory, check_threads
 from .observers import StepObserver
 from .result import BatchTrajectory
 
@@ -159,7 +161,7 @@ def simulate_batch(
     v0: ArrayLike,
     t_final: float,
     *,
-    dt: float,
+    dt: float | None = None,
     method: str = "rk4",
     samples: int = 2,
     threads: int | None = None,
@@ -168,6 +170,9 @@ def simulate_batch(
     chunk_size: int | None = None,
     progress: bool | None = None,
     tau: ArrayLike | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_nfev: int = 10_000_000,
 ) -> BatchTrajectory:
     r"""Integrate ``B`` motions of the arm (springs, damping and an input torque included) with a fixed step.
 
@@ -184,10 +189,16 @@ def simulate_batch(
         t_final: End time [s], > 0; a whole number ``N`` of steps ``dt`` within a
             relative 1e-9 (otherwise :class:`StateError`).  The step actually taken is
             ``t_final / N``.
-        dt: Step [s].
+        dt: Step [s] of a fixed-step method (required for them; not given for ``"dop853"``).
         method: A fixed-step method of :data:`~twolink_pin.batch.INTEGRATORS`:
             ``"rk4"`` (order 4, default), ``"midpoint"`` (order 2), ``"euler"``
-            (order 1), ``"semi-implicit-euler"`` (symplectic, order 1).
+            (order 1), ``"semi-implicit-euler"`` (symplectic, order 1); or ``"dop853"``:
+            SciPy's DOP853 for every motion with its own steps (the steps
+            :func:`~twolink_pin.simulation.simulate` takes, :mod:`~twolink_pin.batch.adaptive`),
+            each stage one batched evaluation; ``rtol``/``atol`` set its accuracy, the
+            samples come from its dense output, ``observe`` is not supported; backends:
+            compiled (two-link arm without ``tau``: each motion whole in a parallel kernel),
+            closed form, or Pinocchio (any arm).
         samples: Number S >= 2 of evenly spaced sample times from 0 to t_final
             inclusive; ``S - 1`` must divide ``N`` so each sample falls on a step.
         threads: Compiled: the threads of the kernel, parallel over motions (default:
@@ -227,6 +238,10 @@ def simulate_batch(
             terminal, ``True`` always, ``False`` never.
         tau: Input joint torque [N m] held constant over each motion: ``(nv,)`` for
             every motion or ``(B, nv)``; ``None`` (default) for free motion.
+        rtol: ``"dop853"``: relative tolerance (default 1e-10, as :func:`simulate`).
+        atol: ``"dop853"``: absolute tolerance (default 1e-12).
+        max_nfev: ``"dop853"``: evaluations after which a motion stops (its ``finite``
+            False, ``status`` says why).
 
     Returns:
         A :class:`BatchTrajectory` with ``t (S,)``, ``q (S, B, nv)``, ``v (S, B, nv)``,
@@ -247,7 +262,18 @@ def simulate_batch(
             observer it cannot run in its loop.
     """
     q_all, v_all = _states(arm, q0, v0)
+    if method in ADAPTIVE_METHODS:
+        return _adaptive(arm, q_all, v_all, t_final, dt=dt, samples=samples, threads=threads, backend=backend,
+                         observe=observe, tau=tau, rtol=rtol, atol=atol, max_nfev=max_nfev)
+    if dt is None:
+        raise StateError(f"method {method!r} is a fixed-step method: give dt [s] (or method='dop853' with rtol/atol)",
+                         name="dt", value=dt)
+    if rtol is not None or atol is not None:
+        raise StateError(f"rtol/atol are for method 'dop853'; method {method!r} takes a fixed step dt",
+                         name="rtol" if rtol is not None else "atol", value=rtol if rtol is not None else atol)
     grid = _time_grid(t_final, dt, samples)
+    check_threads(threads)
+    check_output_memory(grid.samples, q_all.shape[0], arm.nv)
     integrator = _integrator(method, arm, grid.h, q_all)
     _check_observer(observe)
     b_total = q_all.shape[0]
@@ -279,6 +305,33 @@ def simulate_batch(
         backend=engine.name, threads=max(1, workers) if engine.chunk_threads > 1 else engine.threads,
         chunk_size=rows, source=arm.source,
     )
+
+
+def _adaptive(arm: Arm, q_all: np.ndarray, v_all: np.ndarray, t_final: float, *, dt: float | None, samples: int,
+              threads: int | None, backend: str, observe: Observer | None, tau: ArrayLike | None,
+              rtol: float | None, atol: float | None, max_nfev: int) -> BatchTrajectory:
+    """:func:`simulate_batch` with an adaptive method: checks, then :func:`~.adaptive.simulate_adaptive`."""
+    from ..checks import positive
+
+    check_threads(threads)
+    if dt is not None:
+        raise StateError("method 'dop853' chooses its own steps: give rtol/atol, not dt", name="dt", value=dt)
+    if observe is not None:
+        raise StateError("method 'dop853' takes no observer (each motion has its own steps); use a fixed-step "
+                         "method to observe every step", name="observe", value=observe)
+    number = not isinstance(t_final, bool) and isinstance(t_final, (int, float, np.integer, np.floating))
+    if not number or not math.isfinite(t_final) or t_final <= 0:
+        raise StateError(f"t_final must be a finite number of seconds > 0, got {t_final!r}", name="t_final",
+                         value=t_final)
+    integer(samples, "samples", minimum=2)
+    rtol = positive(1e-10 if rtol is None else rtol, "rtol")
+    atol = positive(1e-12 if atol is None else atol, "atol")
+    rtol = max(float(rtol), 100 * float(np.finfo(float).eps))  # SciPy's floor
+    check_output_memory(samples, q_all.shape[0], arm.nv)
+    torque = _torques(arm, tau, q_all.shape[0])
+    return simulate_adaptive(arm, q_all, v_all, torque, float(t_final), int(samples), rtol=float(rtol),
+                             atol=float(atol), backend=backend, threads=threads,
+                             max_nfev=integer(max_nfev, "max_nfev", minimum=1))
 
 
 def _simulate_compiled(

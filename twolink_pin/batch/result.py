@@ -18,7 +18,7 @@ def _frozen(x: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BatchTrajectory:
-    """Samples of ``B`` motions of one arm, integrated with a fixed step.
+    """Samples of ``B`` motions of one arm, integrated with a fixed step or (``"dop853"``) adaptively.
 
     Shapes (S samples, B motions, nv joints), arrays read-only:
     ``t (S,)`` [s]; ``q (S, B, nv)`` [rad]; ``v (S, B, nv)`` [rad/s];
@@ -32,12 +32,17 @@ class BatchTrajectory:
         joint_names: Columns of ``q`` and ``v``.
         method: The fixed-step integrator (see :data:`~twolink_pin.batch.INTEGRATORS`).
         order: Its global order of accuracy.
-        dt: The step [s].
-        steps: Number of steps from 0 to ``t[-1]``.
+        dt: The step [s] (NaN for an adaptive method).
+        steps: Number of steps from 0 to ``t[-1]`` (adaptive: the most any motion took; 0 where not counted).
         backend: ``"compiled"``, ``"closed-form"`` or ``"pinocchio"``.
         threads: Threads the backend used.
         chunk_size: Motions integrated together.
         source: Where the arm came from.
+        nfev: Adaptive methods: evaluations of each motion ``(B,)``; else ``None``.
+        status: Adaptive methods: each motion's outcome (``"finished"``, ``"non-finite"``,
+            ``"step size too small"``, ``"work limit (max_nfev)"``); else ``None``.
+        rtol: Adaptive methods: the relative tolerance; else ``None``.
+        atol: Adaptive methods: the absolute tolerance; else ``None``.
     """
 
     t: FloatArray
@@ -56,12 +61,18 @@ class BatchTrajectory:
     threads: int
     chunk_size: int
     source: str
+    nfev: NDArray[np.int64] | None = None
+    status: tuple[str, ...] | None = None
+    rtol: float | None = None
+    atol: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("t", "q", "v", "dissipated", "work", "finite"):
             _frozen(getattr(self, name))
         for e in self.energy:
             _frozen(np.asarray(e))
+        if self.nfev is not None:
+            _frozen(self.nfev)
 
     @property
     def batch_size(self) -> int:

@@ -668,3 +668,24 @@ def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for 
             y[j] = y_new[j]
             f[j] = k[stages, j]
     return samples, taken, nfev, DOP_FINISHED, t, x_status, f_status
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def dop853_batch_parallel(  # noqa: ANN201
+    c, x0, t_bound, rtol, atol, max_step, times, max_nfev,  # noqa: ANN001
+    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
+    samples, status, t_stop, nfev,  # noqa: ANN001
+):
+    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions:
+    ``samples (S, B, 6)`` (NaN where a motion stopped before a sample), and per motion
+    ``status``, ``t_stop`` [s] (the time reached or of the failed evaluation) and ``nfev``."""
+    for i in numba.prange(x0.shape[0]):
+        out, taken, used, code, t_end, _x, _f = dop853_kernel(
+            c, x0[i], t_bound, rtol, atol, max_step, -1.0, times, max_nfev, a, b, nodes, e3, e5, a_extra, c_extra,
+            dense)
+        for s in range(taken):
+            for j in range(6):
+                samples[s, i, j] = out[s, j]
+        status[i] = code
+        t_stop[i] = t_end
+        nfev[i] = used
