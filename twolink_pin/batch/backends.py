@@ -24,8 +24,6 @@ arrays [J]) used at the sample times.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pinocchio as pin
 
@@ -33,7 +31,7 @@ from .. import closed_form
 from ..arm import Arm
 from ..energy import Energy
 from ..errors import StateError
-from .limits import check_threads
+from .limits import check_threads, cores
 
 BACKENDS = ("auto", "compiled", "closed-form", "pinocchio")
 
@@ -50,10 +48,7 @@ CLOSED_FORM_MIN_ROWS_PER_THREAD = 8192
 
 def default_threads() -> int:
     """Cores this process may run on (``os.sched_getaffinity`` where available)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    return cores()
 
 
 class ClosedFormBackend:
