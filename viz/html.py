@@ -59,7 +59,8 @@ def _round(x: np.ndarray) -> list[float]:
 
 
 def plot_data(trajectory: Trajectory) -> dict:
-    """The plots of the page: joint angles [rad], velocities [rad/s] and energies [J]
+    """The plots of the page: joint angles [rad], velocities [rad/s], energies [J] and, for
+    a run driven by a torque (a controller, an optimal motion), the motor torques [N m]
     against time, at most :data:`MAX_PLOT_POINTS` points per series."""
     idx = _decimate(len(trajectory.t))
     names = trajectory.metadata.joint_names or tuple(f"q{i + 1}" for i in range(trajectory.nv))
@@ -75,14 +76,14 @@ def plot_data(trajectory: Trajectory) -> dict:
     energies.append(("E total", e.total))
     energy_series = [{"label": lab, "colour": PALETTE[i % len(PALETTE)], "values": _round(np.asarray(v)[idx])}
                      for i, (lab, v) in enumerate(energies)]
-    return {
-        "plot_t": _round(trajectory.t[idx]),
-        "plots": [
-            {"title": "Joint angles q", "unit": "rad", "series": series(trajectory.q, names)},
-            {"title": "Joint velocities q'", "unit": "rad/s", "series": series(trajectory.v, names)},
-            {"title": "Energies", "unit": "J", "series": energy_series},
-        ],
-    }
+    plots = [
+        {"title": "Joint angles q", "unit": "rad", "series": series(trajectory.q, names)},
+        {"title": "Joint velocities q'", "unit": "rad/s", "series": series(trajectory.v, names)},
+        {"title": "Energies", "unit": "J", "series": energy_series},
+    ]
+    if trajectory.metadata.has_torque:  # a controlled or optimal run: the motor torques alongside
+        plots.append({"title": "Motor torques tau", "unit": "N m", "series": series(trajectory.tau, names)})
+    return {"plot_t": _round(trajectory.t[idx]), "plots": plots}
 
 
 def scene_commands(scene: ArmScene, frames: Frames, *, play: bool = True) -> list[Command]:
@@ -137,9 +138,9 @@ def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fp
 
     The page shows the arm (its URDF visuals, meshes included; a coil on each spring
     coloured by its torque; the tip's recent path; the time) replayed by meshcat's
-    animation controls, and beside it the joint angles, velocities and energies against
-    time with a cursor at the animation's time.  ``page.html#t=2.5`` opens paused at
-    t = 2.5 s; a click on a plot seeks there.
+    animation controls, and beside it the joint angles, velocities and energies (and the
+    motor torques of a driven run) against time with a cursor at the animation's time.
+    ``page.html#t=2.5`` opens paused at t = 2.5 s; a click on a plot seeks there.
 
     Args:
         arm: The arm the trajectory was recorded on (its joints must match).

@@ -7,11 +7,12 @@ import contextlib
 import signal
 import threading
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, StateError, StopRequested
+from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
 from ..numbers import parse_number
 from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
@@ -62,6 +63,22 @@ def parse_vector(text: str, what: str, nv: int | None = None) -> np.ndarray:
             raise StateError(f"{what}: expected {nv} values (one per joint), got {values.size} in {text!r}",
                              name=what, expected=f"{nv} values", value=text)
     return values
+
+
+def run_output(text: str) -> Path:
+    """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name in a folder that exists.
+
+    Raises:
+        TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
+    """
+    from ..trajectory_io import SUFFIXES
+
+    out = Path(text)
+    if out.suffix.lower() not in SUFFIXES:
+        raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
+    if not (out.parent if str(out.parent) else Path(".")).is_dir():
+        raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
+    return out
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser) -> None:

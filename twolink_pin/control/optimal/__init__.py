@@ -15,6 +15,7 @@ from ._crocoddyl import INSTALL, require_crocoddyl
 from .solve import OptimalMotion, motor_energy, replay, rollout, solve_optimal
 from .study import (
     SPRING_CHOICES,
+    SPRING_NAMES,
     CoDesign,
     Comparison,
     Round,
@@ -30,6 +31,7 @@ from .tasks import Task, move, parse_task, swing_up
 __all__ = [
     "INSTALL",
     "SPRING_CHOICES",
+    "SPRING_NAMES",
     "CoDesign",
     "Comparison",
     "OptimalMotion",

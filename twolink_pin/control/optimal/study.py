@@ -9,6 +9,7 @@ iterations and time:
   angles (pi/2, 0): link 1 held upright);
 - ``"designed"``: what :func:`~twolink_pin.analysis.design_springs` recommends for the
   task's quintic rest-to-rest reference (a designer's choice before any optimisation);
+- ``"arm"``: the arm's own springs, as loaded (not compared by default);
 - ``"co-designed"``: the result of :func:`co_design`.
 
 :func:`co_design` alternates the two optimisations this library has: the motion for
@@ -40,6 +41,8 @@ from .solve import OptimalMotion, motor_energy, replay, solve_optimal
 from .tasks import Task
 
 SPRING_CHOICES = ("none", "paper", "designed")
+#: Every name :func:`spring_set` knows: the choices compared by default, and ``"arm"`` (the arm's own springs).
+SPRING_NAMES = (*SPRING_CHOICES, "arm")
 
 
 def designed_springs(arm: Arm, task: Task, samples: int = 201) -> tuple[Spring, ...]:
@@ -65,7 +68,9 @@ def spring_set(arm: Arm, task: Task, choice: str) -> tuple[Spring, ...]:
         return tuple(PAPER_SPRINGS)
     if choice == "designed":
         return designed_springs(arm, task)
-    raise ParameterError(f"springs must be one of {', '.join(SPRING_CHOICES)}, got {choice!r}", name="springs",
+    if choice == "arm":
+        return tuple(arm.springs)
+    raise ParameterError(f"springs must be one of {', '.join(SPRING_NAMES)}, got {choice!r}", name="springs",
                          value=choice)
 
 
@@ -133,10 +138,10 @@ class CoDesign:
 
     def table(self) -> str:
         """The rounds as Markdown: springs (k [N m/rad], q0 [rad]) and effort."""
-        lines = ["| round | springs (k [N m/rad], q0 [rad]) | effort [N^2 m^2 s] | iterations |",
+        lines = ["| round | k [N m/rad] @ q0 [rad], per joint | effort [N^2 m^2 s] | iterations |",
                  "| ---: | --- | ---: | ---: |"]
         for r in self.rounds:
-            springs = "; ".join(f"{s.stiffness:.3g}, {s.rest_angle:.3g}" for s in r.springs)
+            springs = "; ".join(f"{s.stiffness:.3g} @ {s.rest_angle:.3g}" for s in r.springs)
             lines.append(f"| {r.index} | {springs} | {r.effort:.4g} | {r.iterations} |")
         return "\n".join(lines)
 
@@ -225,14 +230,14 @@ class Comparison:
 
     def table(self) -> str:
         """The comparison as a Markdown table."""
-        lines = ["| springs | k [N m/rad] | q0 [rad] | effort [N^2 m^2 s] | RMS torque [N m] | peak torque [N m] | "
-                 "motor energy (+work) [J] | abs. work [J] | goal error | iterations | solve time [s] |",
-                 "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        lines = ["| springs | k [N m/rad] @ q0 [rad], per joint | effort [N^2 m^2 s] | RMS torque [N m] | "
+                 "peak torque [N m] | motor energy (+work) [J] | abs. work [J] | goal error | iterations | "
+                 "solve time [s] |",
+                 "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in self.rows:
             m = r.result
-            k = ", ".join(f"{s.stiffness:.3g}" for s in r.springs)
-            q0 = ", ".join(f"{s.rest_angle:.3g}" for s in r.springs)
-            lines.append(f"| {r.label} | {k} | {q0} | {m.effort:.4g} | {m.rms_torque:.4g} | {m.peak_torque:.4g} | "
+            springs = "; ".join(f"{s.stiffness:.3g} @ {s.rest_angle:.3g}" for s in r.springs)
+            lines.append(f"| {r.label} | {springs} | {m.effort:.4g} | {m.rms_torque:.4g} | {m.peak_torque:.4g} | "
                          f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {m.goal_error:.1e} | {m.iterations} | "
                          f"{m.solve_seconds:.3f} |")
         return "\n".join(lines)

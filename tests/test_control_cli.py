@@ -1,0 +1,86 @@
+"""``twolink control`` and ``twolink optimal``: the printed numbers are the API's, the run is
+saved for ``twolink view``, bad input gets one line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from twolink_pin import Trajectory
+from twolink_pin.cli import main
+from twolink_pin.control import JointPD
+
+SPRINGS = ["--spring", "joint1=40:pi/2", "--spring", "joint2=15:0"]
+
+
+def test_control_pd_without_the_spring_term_prints_the_predicted_sag_and_saves_the_run(tmp_path, capsys):
+    out = tmp_path / "pd.npz"
+    status = main(["control", "paper", *SPRINGS, "--controller", "pd", "--compensate", "gravity",
+                   "--q-ref", "0.5,0.5", "--kp", "200", "--kd", "40", "--t-final", "6",
+                   "--out", str(out), "--json", str(tmp_path / "r.json")])
+    assert status == 0
+    text = capsys.readouterr().out
+    run = Trajectory.load(out)
+    arm = run.arm()
+    sag = JointPD(arm, [0.5, 0.5], kp=200.0, kd=40.0, compensate="gravity").predicted_sag()
+    np.testing.assert_allclose(np.array([0.5, 0.5]) - run.q[-1], sag, atol=1e-6)
+    assert "predicted rest error" in text and f"{sag[0]:.4g}" in text
+    assert run.metadata.has_torque and np.any(run.tau != 0.0)
+    report = json.loads((tmp_path / "r.json").read_text())["report"]
+    assert report["error_final"][0] == pytest.approx(abs(sag[0]), rel=1e-4)
+
+
+def test_control_lqr_with_a_limit_and_a_region(tmp_path, capsys):
+    status = main(["control", "paper", "--controller", "lqr", "--torque-limit", "30", "--region", "0.05,0.2",
+                   "--t-final", "8", "--out", str(tmp_path / "lqr.npz")])
+    assert status == 0
+    text = capsys.readouterr().out
+    assert "closed-loop eigenvalues" in text and "| 0.05 | 100% |" in text and "torque limit never reached" in text
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--controller", "pd", "--kp", "-1"], "kp must be positive definite"),
+    (["--controller", "pd", "--q-ref", "0,0", "--torque-limit", "0.01"], "infeasible"),
+    (["--controller", "lqr", "--lqr-r", "0"], "R must be positive definite"),
+    (["--controller", "lqr", "--lqr-q", "1,2,3"], "--lqr-q"),
+])
+def test_control_bad_input_is_one_line(tmp_path, capsys, extra, message):
+    assert main(["control", "paper", *extra, "--out", str(tmp_path / "x.npz")]) == 1
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_optimal_move_prints_the_table_and_saves_the_replay(tmp_path, capsys):
+    pytest.importorskip("crocoddyl")
+    out = tmp_path / "move.npz"
+    status = main(["optimal", "paper", "--task", "move:0,0:1,-0.5:1", "--springs", "none,designed", "--knots", "25",
+                   "--max-iterations", "60", "--out", str(out), "--json", str(tmp_path / "o.json")])
+    assert status == 0
+    text = capsys.readouterr().out
+    data = json.loads((tmp_path / "o.json").read_text())
+    efforts = {r["label"]: r["effort"] for r in data["rows"]}
+    assert f"{efforts['designed']:.4g}" in text and efforts["designed"] < efforts["none"]
+    run = Trajectory.load(out)
+    assert run.metadata.extra["optimal"]["label"] == "designed"  # the least effort is saved
+    np.testing.assert_allclose(run.q[-1], [1.0, -0.5], atol=1e-3)
+
+
+def test_optimal_bad_task_is_one_line(tmp_path, capsys):
+    assert main(["optimal", "paper", "--task", "move:0,0:1,1:0", "--out", str(tmp_path / "x.npz")]) == 1
+    assert "duration" in capsys.readouterr().err
+
+
+def test_the_offline_page_plots_the_torques_of_a_controlled_run_only(tmp_path):
+    from twolink_pin import TwoLinkParameters, load_arm, simulate
+    from twolink_pin.viz.html import plot_data
+
+    arm = load_arm(TwoLinkParameters.paper())
+    driven = simulate(arm, [0.3, 0.2], [0.0, 0.0], 1.0, samples=11, torque=JointPD(arm, [0.5, 0.5], kp=50.0, kd=5.0))
+    plots = {p["title"]: p for p in plot_data(driven)["plots"]}
+    torques = plots["Motor torques tau"]
+    assert torques["unit"] == "N m"
+    np.testing.assert_allclose(torques["series"][1]["values"], driven.tau[:, 1], rtol=1e-4)  # 5 digits shown
+    free = simulate(arm, [0.3, 0.2], [0.0, 0.0], 1.0, samples=11)
+    assert "Motor torques tau" not in {p["title"] for p in plot_data(free)["plots"]}

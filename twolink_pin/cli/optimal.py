@@ -1,0 +1,84 @@
+"""``twolink optimal SOURCE --task move:Q_START:Q_END:T|swing-up:T``: minimum-effort motions with Crocoddyl."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from ._analysis import add_common, arm_header, load, report_warnings, vector, write_json
+from ._common import run_output
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``optimal`` subcommand to ``subparsers``."""
+    parser = subparsers.add_parser(
+        "optimal",
+        help="minimum-effort motions with the springs in the model (Crocoddyl FDDP), compared across spring sets",
+        description=(
+            "Solve a minimum-effort task on SOURCE with Crocoddyl's FDDP (BoxFDDP with --torque-limit), its "
+            "springs and dampers in the dynamics, once per spring set: none, the paper's (k = 40, 15 N m/rad, "
+            "q0 = pi/2, 0), the ones design-springs recommends for the task's quintic reference, the arm's own "
+            "('arm'), and with --codesign the result of alternating motion and spring optimisation. Prints the "
+            "comparison (effort = integral of |tau|^2 dt, RMS and peak torque, motor energy, goal error, solver "
+            "iterations and time) and saves the least-effort motion, replayed open loop by the integrator, for "
+            "'twolink view'. Needs the optional extra: pip install 'twolink-pin[optimal]'."
+        ),
+    )
+    add_common(parser)
+    parser.add_argument("--task", required=True, metavar="TASK",
+                        help="move:Q_START:Q_END:T (rest to rest, angles comma separated [rad], pi allowed) or "
+                             "swing-up:T (hanging q1 = -pi/2 to upright q1 = pi/2)")
+    parser.add_argument("--springs", default="none,paper,designed", metavar="SET[,SET...]",
+                        help="spring sets to compare: none, paper, designed, arm (default none,paper,designed)")
+    parser.add_argument("--codesign", action="store_true", help="also co-design springs and motion")
+    parser.add_argument("--knots", type=int, default=None, metavar="N", help="RK4 steps (default 50 per second)")
+    parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
+    parser.add_argument("--torque-limit", default=None, metavar="TAU[,TAU...]",
+                        help="per-joint torque limit [N m] (BoxFDDP)")
+    parser.add_argument("--out", required=True, metavar="FILE", help="the least-effort motion, .npz or .csv")
+    parser.set_defaults(handler=run)
+
+
+@report_warnings
+def run(args: argparse.Namespace) -> int:
+    """Solve, print the comparison, save the best motion; exit status 1 if a solve did not converge."""
+    import sys
+
+    from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
+
+    out = run_output(args.out)
+    require_crocoddyl()
+    arm = load(args)
+    task = parse_task(args.task, arm.nv)
+    choices = [c.strip() for c in args.springs.split(",") if c.strip()]
+    limit = None if args.torque_limit is None else vector(args.torque_limit, "--torque-limit", arm.nv)
+    comparison = compare_springs(arm, task, choices=choices, codesign=args.codesign, torque_limit=limit,
+                                 knots=args.knots, max_iterations=args.max_iterations,
+                                 progress=lambda message: print(message, file=sys.stderr))
+    lines = arm_header(arm)
+    first = comparison.rows[0].result
+    lines += [f"task     {task.description}; {first.u.shape[0]} RK4 knots of {first.dt:g} s; "
+              + ("FDDP" if limit is None else f"BoxFDDP, torque limit {limit.tolist()} N m"), "",
+              comparison.table(), ""]
+    reference = "none" if any(r.label == "none" for r in comparison.rows) else comparison.rows[0].label
+    for r in comparison.rows:
+        if r.label != reference:
+            saved = 100 * comparison.saving(r.label, reference)
+            lines.append(f"effort saved by '{r.label}' against '{reference}': {saved:.1f} %")
+    if comparison.co_design is not None:
+        lines += ["", f"co-design ({comparison.co_design.stopped})", comparison.co_design.table()]
+    lines.append(f"\nsolved in {comparison.seconds:.2f} s in all")
+    print("\n".join(lines))
+    best = min(comparison.rows, key=lambda r: r.result.effort)
+    sprung = arm.replace(springs=list(best.springs))
+    trajectory = replay(sprung, best.result)
+    meta = dataclasses.replace(trajectory.metadata, extra={**trajectory.metadata.extra, "optimal": best.to_dict()})
+    dataclasses.replace(trajectory, metadata=meta).save(out)
+    print(f"saved {out}: the '{best.label}' motion replayed open loop (replay it with: twolink view {out})")
+    if args.plot:
+        comparison_figure([comparison], args.plot)
+        print(f"wrote {args.plot}")
+    if args.json:
+        write_json(args.json, {"source": arm.source, **comparison.to_dict()})
+        print(f"wrote {args.json}")
+    return 0 if all(r.result.converged for r in comparison.rows) else 1
