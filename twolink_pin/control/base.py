@@ -18,6 +18,8 @@ from the samples of a run (:func:`~twolink_pin.control.metrics.control_report`).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -27,7 +29,7 @@ from ..errors import SimulationError
 from .gains import torque_limits
 
 
-class Controller:
+class Controller(ABC):
     """Base class: subclasses implement :meth:`law_batch` (and may override :meth:`law`).
 
     Attributes:
@@ -43,9 +45,9 @@ class Controller:
         self.torque_limit = torque_limits(torque_limit, arm.joint_names)
 
     # ------------------------------------------------------------------ the law
+    @abstractmethod
     def law_batch(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """The unsaturated torque [N m], ``(B, nv)``, for states ``q, v`` ``(B, nv)`` at time ``t`` [s]."""
-        raise NotImplementedError  # pragma: no cover - every subclass defines it
 
     def law(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """The unsaturated torque [N m], ``(nv,)``, at one state."""

@@ -8,7 +8,8 @@ into one folder.  A section is ``section(ctx: Context) -> (markdown, data, files
 them, ``ctx.results`` the data of the sections before.  One module per section:
 :mod:`.report` (the table and the reading), :mod:`.figures` (Figs. 2-4),
 :mod:`.chaos` (final angles, Lyapunov exponent), :mod:`.errata`, :mod:`.future_work`,
-:mod:`.spring_analysis` (equilibria, modes and optimal springs of the spring arm).
+:mod:`.spring_analysis` (equilibria, modes and optimal springs of the spring arm),
+:mod:`.optimal_motions` (the optimal swing-up without and with springs; Crocoddyl).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Any
 
 from ..errors import OutputPathError
 from ..parameters import InertiaReading
-from . import chaos, errata, figures, forensics, future_work, report, spring_analysis
+from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
 from .forensics import verdict as forensics_verdict
 from .runs import Context, Run, Section, SectionResult, free_runs
 
@@ -36,6 +37,7 @@ SECTIONS: list[tuple[str, Section]] = [
     ("errata", errata.section),
     ("future_work", future_work.section),
     ("spring_analysis", spring_analysis.section),
+    ("optimal_motions", optimal_motions.section),
 ]
 
 DEFAULT_OUT = "reproduce-output"
@@ -151,7 +153,7 @@ def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
     out = {}
-    for name in ("twolink-pin", "pin", "numpy", "scipy", "matplotlib", "sympy"):
+    for name in ("twolink-pin", "pin", "numpy", "scipy", "matplotlib", "sympy", "crocoddyl"):
         try:
             out[name] = md.version(name)
         except md.PackageNotFoundError:
