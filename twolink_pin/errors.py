@@ -220,6 +220,22 @@ class BrowserTimeoutError(ViewerServerError):
     """No browser connected to the server within the timeout."""
 
 
+class IdentificationError(TwoLinkError, ValueError):
+    """Recorded motions cannot determine the parameters asked for: a free motion with no
+    known quantity to fix the scale, a known quantity that fixes nothing, or fewer
+    equations than unknowns (:mod:`twolink_pin.identify`).
+
+    Attributes:
+        name: The parameter or argument concerned (``"known"``, ``"k[joint1]"``, ...).
+        value: The value that was refused, when there is one.
+    """
+
+    def __init__(self, message: str, *, name: str | None = None, value: Any = None):
+        super().__init__(message)
+        self.name = name
+        self.value = value
+
+
 class TwoLinkWarning(UserWarning):
     """Root of every warning issued by :mod:`twolink_pin`."""
 
@@ -234,3 +250,8 @@ class URDFWarning(TwoLinkWarning):
 
 class VizWarning(TwoLinkWarning):
     """The view is drawn but may mislead (e.g. a joint turns too far between frames)."""
+
+
+class ExcitationWarning(TwoLinkWarning):
+    """A recorded motion does not excite (or hardly excites) a parameter being identified:
+    it is reported as such and not fitted from noise (:mod:`twolink_pin.identify`)."""

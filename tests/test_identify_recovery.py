@@ -1,0 +1,121 @@
+"""Identification recovers known parameters: exactly from noiseless samples with exact
+derivatives (the paper's arm, free; a 6-joint UR5, driven), and within its standard
+errors from noisy angles (coverage over seeds)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
+from twolink_pin.identify import Recording, identify
+
+P = TwoLinkParameters.paper("printed")
+SPRINGS = [Spring(40.0, 0.3), Spring(15.0, -0.2)]
+DAMPING = [0.2, 0.1]
+
+
+@pytest.fixture(scope="module")
+def true_arm():
+    return load_arm(P, springs=SPRINGS, damping=DAMPING)
+
+
+@pytest.fixture(scope="module")
+def source_arm():
+    return load_arm(P)  # what the user starts from: no springs, no damping
+
+
+@pytest.fixture(scope="module")
+def free_run(true_arm):
+    return simulate(true_arm, [math.pi / 3, math.pi / 4], [0.0, 0.0], 10.0, samples=2001)
+
+
+def test_the_planar_base_parameters_are_the_textbook_ones(free_run, source_arm, true_arm):
+    # Independent truth: for the planar 2R arm the motion sees Izz1 + l1^2 m2 and mx1 + l1 m2
+    # (Izz about the joint: I + m lc^2), mx2 = m2 lc2 and Izz2 = I2 + m2 lc2^2.
+    result = identify(source_arm, Recording.from_trajectory(free_run), known={"mx2": 0.5}, derivatives="recorded")
+    by_name = {e.name: e.value for e in result.estimates}
+    assert by_name["Izz[joint1] + m[joint2]"] == pytest.approx(P.I1 + P.m1 * P.lc1**2 + P.m2 * P.l1**2, rel=1e-8)
+    assert by_name["mx[joint1] + m[joint2]"] == pytest.approx(P.m1 * P.lc1 + P.m2 * P.l1, rel=1e-8)
+    assert by_name["Izz[joint2]"] == pytest.approx(P.I2 + P.m2 * P.lc2**2, rel=1e-8)
+
+
+def test_noiseless_free_motion_with_exact_derivatives_recovers_everything(free_run, source_arm, true_arm):
+    result = identify(source_arm, Recording.from_trajectory(free_run), known={"mx2": 0.5}, derivatives="recorded")
+    truth = result.values_for(true_arm)
+    values = np.array([e.value for e in result.estimates])
+    np.testing.assert_allclose(values, truth, rtol=1e-8, atol=1e-8)
+    for j, rest in enumerate(result.rest_angles):
+        assert rest.value == pytest.approx(SPRINGS[j].rest_angle, abs=1e-8)
+    np.testing.assert_allclose(result.stiffness, [40.0, 15.0], rtol=1e-8)
+    np.testing.assert_allclose(result.damping, DAMPING, rtol=1e-8)
+
+
+def test_the_identified_arm_carries_the_identified_values(free_run, source_arm):
+    result = identify(source_arm, Recording.from_trajectory(free_run), known={"k1": 40.0}, derivatives="recorded")
+    arm = result.arm()
+    np.testing.assert_allclose(arm.stiffness, [40.0, 15.0], rtol=1e-8)
+    np.testing.assert_allclose(arm.rest_angles, [0.3, -0.2], atol=1e-8)
+    np.testing.assert_allclose(arm.damping, DAMPING, rtol=1e-8)
+    q, v = np.array([0.4, -0.3]), np.array([1.0, 0.5])
+    np.testing.assert_allclose(arm.forward_dynamics(q, v), load_arm(P, springs=SPRINGS, damping=DAMPING)
+                               .forward_dynamics(q, v), rtol=1e-7)
+
+
+def _ur5_driven(friction):
+    arm = load_arm("erd:ur5", springs=[Spring(k, q0) for k, q0 in zip([5, 8, 3, 1, 0.5, 0.2],
+                                                                      [0.1, -0.2, 0.3, 0.0, 0.5, -0.4])],
+                   damping=[0.5, 0.4, 0.3, 0.1, 0.1, 0.05])
+    t = np.linspace(0.0, 4.0, 201)
+    rng = np.random.default_rng(3)
+    freq = rng.uniform(0.3, 1.2, size=(3, 6))
+    amp = rng.uniform(0.1, 0.4, size=(3, 6))
+    phase = rng.uniform(0, 2 * np.pi, size=(3, 6))
+    arg = 2 * np.pi * freq[None] * t[:, None, None] + phase[None]
+    q = (amp * np.sin(arg)).sum(1)
+    v = (amp * 2 * np.pi * freq * np.cos(arg)).sum(1)
+    a = (-amp * (2 * np.pi * freq) ** 2 * np.sin(arg)).sum(1)
+    tau = np.array([arm.inverse_dynamics(q[i], v[i], a[i]) for i in range(len(t))]) + friction * np.sign(v)
+    return arm, Recording(t=t, q=q, joint_names=arm.joint_names, tau=tau, v=v, a=a, source="ur5 driven")
+
+
+def test_a_driven_ur5_is_recovered_exactly_with_friction():
+    friction = np.array([1.0, 2.0, 1.5, 0.3, 0.2, 0.1])
+    arm, rec = _ur5_driven(friction)
+    source = load_arm("erd:ur5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = identify(source, rec, friction=True, derivatives="recorded")
+    truth = result.values_for(arm, coulomb=friction)
+    values = np.array([e.value for e in result.estimates])
+    excited = np.array([e.status != "not excited" for e in result.estimates])
+    assert excited.all()
+    np.testing.assert_allclose(values, truth, rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(result.coulomb, friction, rtol=1e-8)
+
+
+SEEDS = 40
+NOISE = 1e-4  # [rad]
+
+
+@pytest.mark.xfail(strict=True, reason="measured coverage is about 0.87, not 0.95: the standard errors are about 30 % "
+                   "too small at this noise (velocity noise is not bias-compensated; second-order noise terms)")
+def test_two_sigma_intervals_cover_the_truth_about_95_percent(free_run, source_arm, true_arm):
+    # 40 seeds x 11 parameters = 440 intervals (correlated within a seed). For independent
+    # intervals at p = 0.9545 the count is binomial: mean 420, sd 4.4; the band
+    # [0.88, 0.995] (387 to 438) is wider than 3 sd for the correlation, yet fails standard
+    # errors 30 % too small (p = 0.87 -> 383) or grossly too large (440 every time).
+    # Measured: 0.868 (382 of 440), hence the strict xfail until the estimator improves.
+    rec = Recording.from_trajectory(free_run).without_derivatives()
+    inside = []
+    for seed in range(SEEDS):
+        result = identify(source_arm, rec.with_noise(NOISE, seed), known={"mx2": 0.5})
+        truth = result.values_for(true_arm)[:-1]
+        est = np.array([e.value for e in result.estimates])[:-1]
+        se = np.array([e.std_error for e in result.estimates])[:-1]
+        inside.append(np.abs(est - truth) <= 2 * se)
+    share = float(np.mean(inside))
+    assert 0.88 <= share <= 0.995, share

@@ -1,0 +1,110 @@
+"""``twolink identify SOURCE LOG --out identified.urdf``: identify springs, damping and
+base inertial parameters from a recorded motion, validate on a held-out part, write the URDF."""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+
+from .._atomic import atomic_write
+from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError
+from ..identify import Recording, identify
+from ..identify.validation import DEFAULT_TOLERANCE, validate
+from ..loading import load_arm
+from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``identify`` subcommand to ``subparsers``."""
+    parser = subparsers.add_parser(
+        "identify",
+        help="identify springs, rest angles, damping, friction and base inertial parameters from a recorded motion",
+        description=(
+            "Least squares on Pinocchio's joint-torque regressor plus spring, damping and friction columns, reduced "
+            "to the base parameters. SOURCE (a URDF path, 'erd:NAME' or 'paper[:READING]') gives the arm's structure "
+            "and the values kept where the motion excites nothing. LOG is a .npz/.csv written by 'twolink simulate' "
+            "or a CSV with columns 't [s]', 'q[JOINT] [rad]' and optionally 'tau[JOINT] [N m]'. A free motion "
+            "fixes the parameters only up to a common factor: give one --known quantity that fixes it (a spring "
+            "stiffness, a damping, a first moment such as mx2) or --inertia source."),
+    )
+    parser.add_argument("source", metavar="SOURCE")
+    parser.add_argument("log", metavar="LOG", help="recorded motion: .npz or .csv")
+    parser.add_argument("--free", action="store_true", help="the motion had no motor torque (ignore any tau columns)")
+    parser.add_argument("--known", action="append", default=[], metavar="NAME=VALUE",
+                        help="a known parameter [SI]: KIND[JOINT] or KIND<n> with KIND m, mx, my, mz, Ixx ... Izz, k, "
+                             "kq0, d, fc (e.g. mx2=0.5, k1=40); repeatable")
+    parser.add_argument("--inertia", choices=("identify", "source"), default="identify",
+                        help="identify the base inertial parameters (default) or take SOURCE's inertias as known")
+    parser.add_argument("--friction", action="store_true", help="also identify Coulomb friction per joint")
+    parser.add_argument("--derivatives", choices=("filter", "recorded"), default="filter",
+                        help="velocities and accelerations from a Savitzky-Golay filter of the angles (default) or "
+                             "the log's recorded ones (simulated logs)")
+    parser.add_argument("--cutoff", default="15", metavar="HZ", help="the filter's -3 dB cut-off [Hz] (default 15)")
+    parser.add_argument("--noise", default=None, metavar="SIGMA",
+                        help="add white noise of SIGMA rad to the angles first (to study a simulated log)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of --noise (default 0)")
+    parser.add_argument("--holdout", default="0.3", metavar="F",
+                        help="fraction of the log's end held out for validation (default 0.3; 0 for none)")
+    parser.add_argument("--tolerance", default=str(DEFAULT_TOLERANCE), metavar="RAD",
+                        help=f"angle error that ends the validation horizon [rad] (default {DEFAULT_TOLERANCE})")
+    parser.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov bound of the validation")
+    add_arm_arguments(parser)
+    parser.add_argument("--out", required=True, metavar="FILE", help="output URDF with the identified values")
+    parser.set_defaults(handler=run)
+
+
+def _known(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ParameterError(f"--known {item!r}: expected NAME=VALUE", name="--known", value=item)
+        out[name.strip()] = _number(value, f"--known {name}")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify, print the table (and the validation), write --out; exit status 0."""
+    out = Path(args.out)
+    if out.suffix.lower() != ".urdf":
+        raise OutputPathError(f"--out {out}: expected a .urdf file name", path=str(out))
+    if not (out.parent if str(out.parent) else Path(".")).is_dir():
+        raise OutputPathError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
+    holdout = _number(args.holdout, "--holdout")
+    cutoff = _number(args.cutoff, "--cutoff")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        arm = load_arm(resolve_source(args.source), **arm_overrides(args))
+        recording = Recording.load(args.log)
+        reference = None
+        if recording.v is not None:  # a simulated log: its metadata names the arm that made it
+            from ..trajectory import Trajectory
+
+            reference = Trajectory.load(args.log).arm()
+        if args.noise is not None:
+            recording = recording.with_noise(_number(args.noise, "--noise"), args.seed)
+        estimation, held_out = recording.split(holdout) if holdout > 0 else (recording, None)
+        result = identify(arm, estimation, free=True if args.free else None, known=_known(args.known),
+                          inertia=args.inertia, friction=args.friction, derivatives=args.derivatives,
+                          cutoff_hz=cutoff)
+        print(result.table(reference=reference))
+        with_inertia = True
+        try:
+            identified = result.arm()
+        except IdentificationError as err:
+            warnings.warn(f"{err}; the URDF keeps SOURCE's inertias", ExcitationWarning, stacklevel=1)
+            with_inertia = False
+            identified = result.arm(inertia=False)
+        if held_out is not None:
+            if args.derivatives == "filter":
+                held_out = held_out.without_derivatives()
+            check = validate(identified, held_out, tolerance=_number(args.tolerance, "--tolerance"),
+                             lyapunov=not args.no_lyapunov, cutoff_hz=cutoff)
+            print()
+            print(check.describe())
+        atomic_write(out, lambda fh: fh.write(result.urdf(inertia=with_inertia)), binary=False)
+        print(f"\nsaved {out} (springs as <gazebo> springStiffness/springReference, damping in <dynamics>)")
+    for w in caught:
+        print(f"warning: {w.message}")
+    return 0

@@ -1,0 +1,206 @@
+"""A recorded motion to identify from: times, joint angles, optionally motor torques and
+(for simulated logs) exact velocities and accelerations.
+
+Read from a :class:`~twolink_pin.trajectory.Trajectory` or its ``.npz``/``.csv`` file,
+or from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
+every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..checks import FloatArray, integer, positive
+from ..errors import StateError, TrajectoryFileError
+from ..trajectory import Trajectory
+from ..trajectory_io import FORMAT
+
+#: The fewest samples a recording may have.
+MIN_SAMPLES = 3
+
+
+def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str]) -> FloatArray:
+    """An ``(n, nv)`` finite float array; the error names the joint and the sample."""
+    nv = len(joint_names)
+    try:
+        arr = np.array(x, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise StateError(f"{name} must be an ({n}, {nv}) array of numbers", name=name) from err
+    if arr.shape != (n, nv):
+        raise StateError(f"{name} must have shape ({n}, {nv}) (one column per joint: {', '.join(joint_names)}), "
+                         f"got shape {arr.shape}", name=name, expected=f"shape ({n}, {nv})", value=arr.shape)
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        i, j = (int(x) for x in bad[0])
+        raise StateError(f"{name}[{joint_names[j]}] is not finite at sample {i} ({arr[i, j]!r}); "
+                         f"{len(bad)} non-finite entries in all", name=f"{name}[{joint_names[j]}]",
+                         expected="finite values", value=float(arr[i, j]))
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Samples of one motion. N samples, nv joints.
+
+    Attributes:
+        t: Times [s], ``(N,)``, strictly increasing.
+        q: Joint angles [rad], ``(N, nv)``.
+        joint_names: The joints, in the order of the columns.
+        tau: Motor torques [N m], ``(N, nv)``, or ``None`` for a free motion.
+        v: Exact velocities [rad/s] (from a simulation), or ``None``.
+        a: Exact accelerations [rad/s^2], or ``None``.
+        source: Where the samples came from, for messages.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    joint_names: tuple[str, ...]
+    tau: FloatArray | None = None
+    v: FloatArray | None = None
+    a: FloatArray | None = None
+    source: str = "recording"
+
+    def __post_init__(self) -> None:
+        names = tuple(str(n) for n in self.joint_names)
+        object.__setattr__(self, "joint_names", names)
+        t = np.array(self.t, dtype=float)
+        if t.ndim != 1:
+            raise StateError(f"{self.source}: t must be a 1-D array of times [s], got shape {t.shape}", name="t",
+                             value=t.shape)
+        if t.size < MIN_SAMPLES:
+            raise StateError(f"{self.source}: {t.size} samples are too few (at least {MIN_SAMPLES})", name="t",
+                             expected=f">= {MIN_SAMPLES} samples", value=t.size)
+        if not np.all(np.isfinite(t)):
+            i = int(np.flatnonzero(~np.isfinite(t))[0])
+            raise StateError(f"{self.source}: t is not finite at sample {i} ({t[i]!r})", name="t", value=float(t[i]))
+        steps = np.diff(t)
+        if np.any(steps <= 0.0):
+            i = int(np.flatnonzero(steps <= 0.0)[0])
+            what = "repeated" if steps[i] == 0.0 else "not increasing"
+            raise StateError(f"{self.source}: times are {what} at sample {i + 1} (t = {t[i]!r} s, then {t[i + 1]!r} "
+                             "s); they must be strictly increasing", name="t", expected="strictly increasing",
+                             value=float(t[i + 1]))
+        t.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "q", _matrix(self.q, "q", t.size, names))
+        for name in ("tau", "v", "a"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _matrix(getattr(self, name), name, t.size, names))
+        if (self.v is None) != (self.a is None):
+            raise StateError(f"{self.source}: give both exact velocities and accelerations, or neither", name="v")
+
+    @property
+    def nv(self) -> int:
+        """Number of joints."""
+        return self.q.shape[1]
+
+    @property
+    def free(self) -> bool:
+        """True when no torque was recorded, or every recorded torque is zero."""
+        return self.tau is None or not np.any(self.tau)
+
+    def __len__(self) -> int:
+        return self.t.shape[0]
+
+    def part(self, start: float | None = None, stop: float | None = None) -> Recording:
+        """The samples with ``start <= t <= stop`` [s] (bounds default to the ends)."""
+        lo = -np.inf if start is None else float(start)
+        hi = np.inf if stop is None else float(stop)
+        keep = (self.t >= lo) & (self.t <= hi)
+        def pick(x: FloatArray | None) -> FloatArray | None:
+            return None if x is None else x[keep]
+        return Recording(t=self.t[keep], q=self.q[keep], joint_names=self.joint_names, tau=pick(self.tau),
+                         v=pick(self.v), a=pick(self.a), source=f"{self.source} [{lo:g}, {hi:g}] s")
+
+    def split(self, holdout: float) -> tuple[Recording, Recording]:
+        """``(estimation, validation)``: the last ``holdout`` fraction of the duration (0 < holdout < 1) held out."""
+        fraction = positive(holdout, "holdout")
+        if fraction >= 1.0:
+            raise StateError(f"holdout must be a fraction of the log between 0 and 1, got {holdout!r}",
+                             name="holdout", value=holdout)
+        t_split = float(self.t[0] + (1.0 - fraction) * (self.t[-1] - self.t[0]))
+        return self.part(None, t_split), self.part(t_split, None)
+
+    def with_noise(self, std: float, seed: int = 0) -> Recording:
+        """A copy with white Gaussian noise of ``std`` [rad] on the angles (and the exact
+        velocities and accelerations dropped: a noisy log has none)."""
+        std = positive(std, "noise", "rad")
+        rng = np.random.default_rng(integer(seed, "seed", minimum=0))
+        return replace(self, q=self.q + rng.normal(scale=std, size=self.q.shape), v=None, a=None,
+                       source=f"{self.source} + noise {std:g} rad")
+
+    def without_derivatives(self) -> Recording:
+        """A copy without exact velocities and accelerations (they are then filtered from ``q``)."""
+        return replace(self, v=None, a=None)
+
+    @classmethod
+    def from_trajectory(cls, trajectory: Trajectory, *, source: str = "trajectory") -> Recording:
+        """The angles, torques and exact derivatives of a simulated :class:`Trajectory`
+        (``tau`` is ``None`` when no input torque drove it)."""
+        tau = trajectory.tau if trajectory.metadata.has_torque else None
+        return cls(t=trajectory.t, q=trajectory.q, joint_names=trajectory.joint_names, tau=tau, v=trajectory.v,
+                   a=trajectory.a, source=source)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Recording:
+        """A trajectory file (``.npz`` or ``.csv`` as :meth:`Trajectory.save` writes) or a
+        plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally ``tau[JOINT] [N m]``.
+
+        Raises:
+            TrajectoryFileError: the file is missing or not a log.
+            StateError: a value is not finite, or the times are not strictly increasing.
+        """
+        path = Path(path)
+        if path.suffix.lower() == ".csv" and not _is_trajectory_csv(path):
+            return _load_plain_csv(path)
+        return cls.from_trajectory(Trajectory.load(path), source=str(path))
+
+
+def _is_trajectory_csv(path: Path) -> bool:
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return fh.readline().startswith(f"# {FORMAT}")
+    except FileNotFoundError as err:
+        raise TrajectoryFileError(f"{path}: no such file", path=str(path)) from err
+    except (OSError, UnicodeDecodeError) as err:
+        raise TrajectoryFileError(f"{path}: cannot be read as UTF-8 text ({err})", path=str(path)) from err
+
+
+def _load_plain_csv(path: Path) -> Recording:
+    text = path.read_text(encoding="utf-8")
+    rows = [r for r in csv.reader(io.StringIO("\n".join(line for line in text.split("\n")
+                                                        if not line.lstrip().startswith("#")))) if r]
+    if not rows:
+        raise TrajectoryFileError(f"{path}: no column header", path=str(path))
+    header = [h.strip() for h in rows[0]]
+    if not header or header[0] != "t [s]":
+        raise TrajectoryFileError(f"{path}: the first column must be 't [s]', got {header[:1]}", path=str(path))
+    q_cols = [(i, h[2:h.index("]")]) for i, h in enumerate(header) if h.startswith("q[") and h.endswith("] [rad]")]
+    tau_cols = [(i, h[4:h.index("]")]) for i, h in enumerate(header) if h.startswith("tau[") and h.endswith("] [N m]")]
+    if not q_cols:
+        raise TrajectoryFileError(f"{path}: no joint angle columns 'q[JOINT] [rad]' in the header", path=str(path))
+    names = [n for _, n in q_cols]
+    if tau_cols and [n for _, n in tau_cols] != names:
+        raise TrajectoryFileError(f"{path}: torque columns {[n for _, n in tau_cols]} do not match the angle "
+                                  f"columns {names}", path=str(path))
+    values = np.empty((len(rows) - 1, len(header)))
+    for i, row in enumerate(rows[1:]):
+        if len(row) != len(header):
+            raise TrajectoryFileError(f"{path}: data row {i + 1} has {len(row)} fields, expected {len(header)}",
+                                      path=str(path))
+        try:
+            values[i] = [float(x) for x in row]
+        except ValueError as err:
+            raise TrajectoryFileError(f"{path}: data row {i + 1} holds a non-number ({err})", path=str(path)) from err
+    tau = values[:, [i for i, _ in tau_cols]] if tau_cols else None
+    return Recording(t=values[:, 0], q=values[:, [i for i, _ in q_cols]], joint_names=tuple(names), tau=tau,
+                     source=str(path))
