@@ -240,8 +240,11 @@ def load_arm(
         )
     gravity_value = DEFAULT_GRAVITY if g is None else g
     if "\0" in source:
-        where = "URDF text" if source.lstrip().startswith("<") else "path"
-        raise URDFError(f"the {where} contains a NUL character (at offset {source.index(chr(0))}); a URDF is text",
+        if source.lstrip().startswith("<"):
+            where = "the URDF text"
+        else:
+            where = f"{source[:60]!r}: the " + ("robot name" if source.startswith("erd:") else "path")
+        raise URDFError(f"{where} contains a NUL character (at offset {source.index(chr(0))}); a URDF is text",
                         source=repr(source[:60]))
     extra_dirs = tuple(os.fspath(d) for d in package_dirs)
     if source.lstrip().startswith("<"):
