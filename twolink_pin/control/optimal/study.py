@@ -154,7 +154,7 @@ class CoDesign:
             "best_round": self.best.index, "stopped": self.stopped})
 
 
-def co_design(arm: Arm, task: Task, *, max_rounds: int = 8, tolerance: float = 1e-3,
+def co_design(arm: Arm, task: Task, *, max_rounds: int = 20, tolerance: float = 1e-3,
               progress: Callable[[str], None] | None = None, **solve_options: Any) -> CoDesign:
     """Alternate motion and spring optimisation from no springs until the effort stops falling.
 
@@ -238,7 +238,8 @@ class Comparison:
             m = r.result
             springs = "; ".join(f"{s.stiffness:.3g} @ {s.rest_angle:.3g}" for s in r.springs)
             lines.append(f"| {r.label} | {springs} | {m.effort:.4g} | {m.rms_torque:.4g} | {m.peak_torque:.4g} | "
-                         f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {m.goal_error:.1e} | {m.iterations} | "
+                         f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {m.goal_error:.1e} | "
+                         f"{m.iterations}{'' if m.converged else ' (not converged)'} | "
                          f"{m.solve_seconds:.3f} |")
         return "\n".join(lines)
 
