@@ -84,3 +84,14 @@ def test_the_offline_page_plots_the_torques_of_a_controlled_run_only(tmp_path):
     np.testing.assert_allclose(torques["series"][1]["values"], driven.tau[:, 1], rtol=1e-4)  # 5 digits shown
     free = simulate(arm, [0.3, 0.2], [0.0, 0.0], 1.0, samples=11)
     assert "Motor torques tau" not in {p["title"] for p in plot_data(free)["plots"]}
+
+
+def test_optimal_without_crocoddyl_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "crocoddyl", None)
+    monkeypatch.delitem(sys.modules, "twolink_pin.control.optimal.model", raising=False)
+    assert main(["optimal", "paper", "--task", "swing-up:2", "--out", str(tmp_path / "x.npz")]) == 1
+    err = capsys.readouterr().err
+    assert "pip install 'twolink-pin[optimal]'" in err and err.count("\n") == 1
+    assert not (tmp_path / "x.npz").exists()

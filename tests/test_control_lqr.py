@@ -110,3 +110,8 @@ def test_bad_region_arguments_are_refused(arm):
         region_of_attraction(arm, lqr, [*UPRIGHT, 0, 0], radii=[0.5, 0.1])
     with pytest.raises(StateError, match="x_ref"):
         region_of_attraction(arm, lqr, [0.0, 0.0], radii=[0.1])
+
+
+def test_a_closed_loop_batch_beyond_its_work_limit_is_refused_before_it_starts(arm):
+    with pytest.raises(StateError, match="motion-steps"):
+        simulate_closed_loop_batch(arm, LQR(arm, UPRIGHT), [UPRIGHT] * 10, [[0.0, 0.0]] * 10, 1e9, dt=0.01)

@@ -107,3 +107,10 @@ def test_bad_solver_input(croc):
         solve_optimal(ARM, swing_up(1.0), knots=10, initial_torques=np.zeros((3, 2)))
     with pytest.raises(ParameterError, match="springs must be one of"):
         spring_set(ARM, swing_up(1.0), "stiff")
+
+
+def test_a_task_beyond_the_knot_limit_is_refused_before_crocoddyl_sees_it(croc):
+    from twolink_pin.control.optimal import solve_optimal
+
+    with pytest.raises(StateError, match="knots"):
+        solve_optimal(ARM, swing_up(1e6))

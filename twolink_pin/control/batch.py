@@ -28,6 +28,10 @@ from ..checks import FloatArray, integer, positive
 from ..errors import StateError
 from .base import Controller
 
+#: The most motion-steps (motions x RK4 steps) one closed-loop batch may take: about a
+#: minute of the NumPy closed form.
+MAX_WORK = 200_000_000
+
 
 @dataclass(frozen=True)
 class ClosedLoopBatch:
@@ -86,6 +90,9 @@ def simulate_closed_loop_batch(arm: Arm, controller: Controller, q0: ArrayLike, 
     dt = positive(dt, "dt", "s")
     samples = integer(samples, "samples", minimum=2)
     steps = max(samples - 1, int(np.ceil(t_final / dt / (samples - 1))) * (samples - 1))
+    if steps * q.shape[0] > MAX_WORK:
+        raise StateError(f"{q.shape[0]} motions x {steps} RK4 steps of {dt:g} s over {t_final:g} s is more than the "
+                         f"{MAX_WORK:.3g} motion-steps one batch may take", name="t_final", value=t_final)
     h = t_final / steps
     every = steps // (samples - 1)
     backend = _accelerations(arm)

@@ -42,6 +42,8 @@ from .tasks import Task
 KNOTS_PER_SECOND = 50
 TERMINAL_WEIGHT = 1e6
 MAX_ITERATIONS = 200
+#: The most knots one problem may have (each holds Crocoddyl's data of a node: ~1 KB for two joints).
+MAX_KNOTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -149,7 +151,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     Args:
         arm: The arm.
         task: A :class:`Task` with ``nv`` angles.
-        knots: Number of RK4 steps ``N`` (default 50 per second of the task).
+        knots: Number of RK4 steps ``N`` (default 50 per second of the task), at most :data:`MAX_KNOTS`.
         torque_limit: Per-joint limit [N m] (BoxFDDP), or ``None`` (FDDP).
         max_iterations: FDDP's iteration cap.
         terminal_weight: ``w_T`` of the goal penalty.
@@ -166,6 +168,9 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         raise StateError(f"the task has {task.nv} joint(s), the arm {arm.source} {arm.nv}", name="task",
                          value=task.description)
     n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
+    if n > MAX_KNOTS:
+        raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
+                         f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
     limit = torque_limits(torque_limit, arm.joint_names)
     q_goal = task.x_goal[: arm.nv]
     check_holdable(limit, arm.gravity_torque(q_goal) - arm.spring_torque(q_goal), arm.joint_names,
