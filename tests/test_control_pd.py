@@ -73,6 +73,9 @@ def test_the_report_work_matches_the_runs_ledger(arm):
 class _NaNController(Controller):
     name = "nan"
 
+    def target(self, t):
+        return Q_REF
+
     def law_batch(self, t, q, v):
         return np.full_like(q, math.nan)
 

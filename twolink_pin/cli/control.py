@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     region = None
     if args.region:
         radii = vector(args.region, "--region")
-        x_ref = np.concatenate([np.asarray(getattr(controller, "q_ref", q_ref)), np.zeros(nv)])
+        x_ref = np.concatenate([controller.target(t_final), np.zeros(nv)])
         region = region_of_attraction(arm, controller, x_ref, radii=radii, t_final=t_final)
         lines += ["", f"region of attraction (starts on spheres about x_ref, caught within 1 % of their distance "
                       f"after {t_final:g} s): radius >= {region.radius:g}", region.table()]

@@ -49,6 +49,10 @@ class Controller(ABC):
     def law_batch(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """The unsaturated torque [N m], ``(B, nv)``, for states ``q, v`` ``(B, nv)`` at time ``t`` [s]."""
 
+    @abstractmethod
+    def target(self, t: float) -> FloatArray:
+        """The pose [rad], ``(nv,)``, the controller drives the arm to at time ``t`` [s] (its tracking reference)."""
+
     def law(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """The unsaturated torque [N m], ``(nv,)``, at one state."""
         return self.law_batch(t, q[np.newaxis, :], v[np.newaxis, :])[0]

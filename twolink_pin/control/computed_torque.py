@@ -63,6 +63,10 @@ class ComputedTorque(Controller):
         check_holdable(self.torque_limit, self.law(self.reference.t_end + 1.0, q_end, np.zeros(arm.nv)),
                        arm.joint_names, f"the motion's end pose {np.round(q_end, 4).tolist()} rad")
 
+    def target(self, t: float) -> FloatArray:
+        """``q_ref(t)`` [rad] of the reference motion (its end pose after it ends)."""
+        return self.reference(t)[0]
+
     def commanded_acceleration(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """``a_ref + kd (v_ref - v) + kp (q_ref - q)`` [rad/s^2] for states ``(B, nv)``."""
         q_ref, v_ref, a_ref = self.reference(t)

@@ -90,6 +90,10 @@ class LQR(Controller):
         """``-max Re(lambda)`` [1/s]: the slowest closed-loop decay rate near ``x_ref``."""
         return float(-np.max(self.closed_loop_eigenvalues.real))
 
+    def target(self, t: float) -> FloatArray:
+        """``q_ref`` [rad], at every time."""
+        return self.q_ref
+
     def law_batch(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """``tau_ref - K (x - x_ref)`` [N m] of ``B`` states ``(B, nv)`` (linear: no per-row loop)."""
         dx = np.concatenate([q - self.q_ref, v], axis=1)

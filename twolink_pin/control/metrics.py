@@ -129,11 +129,10 @@ def control_report(trajectory: Trajectory, controller: Controller,
         trajectory: The run (its ``tau`` is the torque applied at the samples).
         controller: The controller that drove it (its unsaturated law is re-evaluated at
             the samples for the saturation record).
-        reference: ``q_ref(t)`` [rad]; default the controller's own reference (its
-            ``reference`` motion, else its constant ``q_ref``).
+        reference: ``q_ref(t)`` [rad]; default the controller's own :meth:`~Controller.target`.
     """
     t, q, v, tau = trajectory.t, trajectory.q, trajectory.v, trajectory.tau
-    ref = reference or _reference_of(controller)
+    ref = reference or controller.target
     err = np.array([ref(float(ti)) for ti in t]) - q
     power = tau * v
     positive = positive_part_integral(power, t)
@@ -160,14 +159,6 @@ def control_report(trajectory: Trajectory, controller: Controller,
         net_work=float(trajectory.input_work[-1]),
         net_work_sampled=float(np.trapezoid(power.sum(axis=1), t)), saturation=saturation,
     )
-
-
-def _reference_of(controller: Controller) -> ReferenceFunction:
-    reference = getattr(controller, "reference", None)
-    if reference is not None:
-        return lambda t: reference(t)[0]
-    q_ref = np.asarray(getattr(controller, "q_ref", np.zeros(controller.arm.nv)), dtype=float)
-    return lambda t: q_ref
 
 
 def run_controller(arm: Arm, controller: Controller, q0: ArrayLike, v0: ArrayLike | None, t_final: float, *,

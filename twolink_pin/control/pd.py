@@ -72,6 +72,10 @@ class JointPD(Controller):
         check_holdable(self.torque_limit, self.law(0.0, self.q_ref, np.zeros(arm.nv)), arm.joint_names,
                        f"q_ref = {self.q_ref.tolist()} rad")
 
+    def target(self, t: float) -> FloatArray:
+        """``q_ref`` [rad], at every time."""
+        return self.q_ref
+
     def law_batch(self, t: float, q: FloatArray, v: FloatArray) -> FloatArray:
         """The unsaturated PD torque [N m] of ``B`` states ``(B, nv)``."""
         tau = (self.q_ref - q) @ self.kp.T - v @ self.kd.T
