@@ -13,19 +13,29 @@ No call here blocks for longer than :data:`WAKE_PERIOD` at a time, so a signal (
 or SIGTERM where a handler raises, as ``twolink view`` installs) is acted on within it
 whatever the viewer is waiting for, and the embedded server is stopped on the way out.
 The server also exits by itself when the process that started it is gone, however
-that process ended.
+that process ended (SIGKILL too): it watches the pipe of its standard input, its parent's
+pid and, on Linux, asks the kernel for a signal at its parent's end (see ``_server.py``).
+Its web server serves only requests whose ``Host`` header is a loopback name at its port
+(``127.0.0.1:PORT``, ``localhost:PORT``, ``[::1]:PORT``), so that a page of another site
+cannot reach the scene through DNS rebinding.
+
+Ports and timeouts are checked before anything starts: a port is an integer in 1..65535
+(:func:`check_port`), a timeout a finite number of seconds > 0 (:func:`check_timeout`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
+import re
 import select
 import signal
 import subprocess
 import sys
+import threading
 import time
 import weakref
 from collections import deque
@@ -38,6 +48,7 @@ import umsgpack
 import zmq
 
 from twolink_pin.arm import Arm
+from twolink_pin.checks import positive
 from twolink_pin.errors import BrowserTimeoutError, ViewerServerError, VizError
 from twolink_pin.trajectory import Trajectory
 
@@ -76,6 +87,39 @@ TEXT_PERIOD = 0.1  # [s] of wall time between updates of the time readout
 # before the server could watch its stdin, and so outlive a process stopped meanwhile.
 _SERVER = Path(__file__).with_name("_server.py")
 _RUN_SERVER = "import runpy, sys; sys.argv.pop(0); runpy.run_path(sys.argv[0], run_name='__main__')"
+_ZMQ_TCP = re.compile(r"tcp://(?P<host>\[[^\]]*\]|[^:/\[\]]+):(?P<port>[^:/]+)")
+
+
+def check_port(value: object, name: str = "port") -> int:
+    """A TCP port: an integer (not a bool) in 1..65535, else :class:`VizError` naming
+    ``name`` (0 would let the kernel choose one that the URL does not say; a larger
+    number would be wrapped round by the socket layer to another port)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= 65535:
+        raise VizError(f"{name} must be an integer from 1 to 65535, got {value!r}")
+    return int(value)
+
+
+def check_timeout(value: object, name: str = "timeout", *, none_ok: bool = False) -> float | None:
+    """A timeout: a finite number of seconds > 0 (``None`` too if ``none_ok``: wait
+    forever), else :class:`~twolink_pin.errors.StateError` naming ``name``.  NaN, which
+    every comparison calls false, and infinity would wait forever unasked."""
+    if value is None and none_ok:
+        return None
+    return positive(value, name, "s")  # type: ignore[arg-type]
+
+
+def check_zmq_url(url: object) -> str:
+    """A ZMQ URL the viewer can connect to: ``tcp://HOST:PORT`` with a port in 1..65535,
+    or ``ipc://PATH``; else :class:`ViewerServerError` naming it."""
+    if isinstance(url, str) and url.startswith("ipc://") and len(url) > len("ipc://"):
+        return url
+    match = _ZMQ_TCP.fullmatch(url) if isinstance(url, str) else None
+    if match is None or not isinstance(url, str):
+        raise ViewerServerError(f"bad ZMQ URL {url!r}; expected tcp://HOST:PORT", url=str(url))
+    port = match["port"]
+    if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
+        raise ViewerServerError(f"bad ZMQ URL {url!r}: the port must be an integer from 1 to 65535", url=url)
+    return url
 
 
 def _wait_in_slices(ready: Callable[[float], bool], timeout: float) -> bool:
@@ -121,10 +165,16 @@ class LiveViewer:
     Args:
         zmq_url: ZMQ URL of a running server (e.g. ``"tcp://127.0.0.1:6000"``); ``None``
             starts an embedded server on 127.0.0.1.
-        port: Web port of the embedded server (default: the first free one from 7000).
-            A busy port raises :class:`ViewerServerError`.
+        port: Web port of the embedded server, 1..65535 (default: the first free one
+            from 7000).  A busy port raises :class:`ViewerServerError`.
         zmq_port: ZMQ port of the embedded server (default: first free from 6000).
-        timeout: Seconds to wait for any one answer of the server.
+
+    Raises:
+        VizError: a port out of 1..65535.
+        StateError: a timeout that is not a finite number > 0.
+        ViewerServerError: a bad ZMQ URL, a busy port, a server that does not start
+            or does not answer.
+        timeout: Seconds to wait for any one answer of the server (finite, > 0).
 
     A signal's exception (KeyboardInterrupt) raised while the viewer waits leaves it
     usable: the unanswered request is dropped.  If it comes while the embedded server is
@@ -138,15 +188,15 @@ class LiveViewer:
 
     def __init__(self, zmq_url: str | None = None, *, port: int | None = None, zmq_port: int | None = None,
                  timeout: float = REQUEST_TIMEOUT) -> None:
-        if not (timeout > 0):
-            raise VizError(f"timeout must be > 0 s, got {timeout!r}")
-        self.timeout = float(timeout)
         self._proc: subprocess.Popen | None = None
-        self._context: zmq.Context = zmq.Context.instance()
         self._socket: zmq.Socket | None = None
+        self.timeout = float(positive(timeout, "timeout", "s"))
+        port = None if port is None else check_port(port, "port")
+        zmq_port = None if zmq_port is None else check_port(zmq_port, "zmq_port")
+        if zmq_url is not None:
+            check_zmq_url(zmq_url)
+        self._context: zmq.Context = zmq.Context.instance()
         self.embedded = zmq_url is None
-        if zmq_url is not None and not (isinstance(zmq_url, str) and zmq_url.startswith(("tcp://", "ipc://"))):
-            raise ViewerServerError(f"bad ZMQ URL {zmq_url!r}; expected tcp://HOST:PORT", url=str(zmq_url))
         self.zmq_url, self.url = zmq_url or "", ""
         try:
             if zmq_url is None:
@@ -163,7 +213,11 @@ class LiveViewer:
 
     # ------------------------------------------------------------------ server
     def _start(self, port: int | None, zmq_port: int | None) -> tuple[str, str]:
-        args = [sys.executable, "-c", _RUN_SERVER, str(_SERVER), "--stop-at-eof"]
+        args = [sys.executable, "-c", _RUN_SERVER, str(_SERVER), "--stop-at-eof", "--parent-pid", str(os.getpid())]
+        if threading.current_thread() is threading.main_thread():
+            # Linux's parent-death signal follows the thread that forks: from any other
+            # thread, its end (not the process's) would kill the server.
+            args.append("--pdeathsig")
         if port is not None:
             args += ["--port", str(int(port))]
         if zmq_port is not None:
@@ -172,7 +226,8 @@ class LiveViewer:
             # Its own session: a Ctrl-C at the terminal reaches this process only, which
             # stops the server on its way out.  Its stdin is a pipe from this process,
             # closed by the kernel however this process ends (SIGKILL too): at that EOF
-            # the server exits by itself.
+            # the server exits by itself; it also watches its parent's pid (a child
+            # forked from this process would keep the pipe open).
             proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.PIPE,
                                     start_new_session=True, env=dict(os.environ))
         except OSError as err:
@@ -194,7 +249,12 @@ class LiveViewer:
             self._finalizer()
             wanted = port if info.get("which") == "web" else zmq_port
             what = "web" if info.get("which") == "web" else "ZMQ"
-            detail = f"{what} port {wanted} on 127.0.0.1 is busy" if wanted is not None else f"no free {what} port"
+            if wanted is None:
+                detail = f"no free {what} port"
+            elif info.get("errno") == errno.EACCES:
+                detail = f"{what} port {wanted} on 127.0.0.1 is not allowed to this user (below 1024?)"
+            else:
+                detail = f"{what} port {wanted} on 127.0.0.1 is busy"
             raise ViewerServerError(f"cannot start the meshcat server: {detail} ({info['error']})")
         return info["zmq_url"], info["web_url"]
 
@@ -244,7 +304,9 @@ class LiveViewer:
 
     def wait_for_browser(self, timeout: float | None = 60.0) -> None:
         """Block until a browser shows the scene; ``timeout`` [s] (``None``: forever)
-        then raises :class:`BrowserTimeoutError`."""
+        then raises :class:`BrowserTimeoutError`; a timeout that is not ``None`` nor a
+        finite number > 0 raises :class:`~twolink_pin.errors.StateError`."""
+        timeout = check_timeout(timeout, "timeout", none_ok=True)
         deadline = None if timeout is None else time.monotonic() + timeout
         if self.embedded:
             while self.browsers() == 0:
@@ -272,6 +334,11 @@ class LiveViewer:
     def static_html(self) -> str:
         """meshcat's own static page of the current scene (from the server)."""
         return self.request(b"get_scene").decode("utf-8")
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` was called (no request can be sent)."""
+        return self._socket is None
 
     def close(self) -> None:
         """Close the connection; stop the embedded server if this object started it."""
@@ -350,8 +417,8 @@ def play(
         zmq_url: ZMQ URL of a running meshcat server; ``None`` starts an embedded one.
         viewer: An open :class:`LiveViewer` to reuse (then ``zmq_url``/``port`` are ignored).
         wait: Wait for a browser to connect before playing.
-        timeout: Seconds to wait for the browser (``None``: forever).
-        port: Web port of the embedded server.
+        timeout: Seconds to wait for the browser (finite, > 0; ``None``: forever).
+        port: Web port of the embedded server (1..65535).
         record: After playing, leave the recorded animation (at ``fps``) in the scene
             for the browser's own play/pause/scrub controls.
         fps: Frame rate of that recorded animation [frames/s].
@@ -363,11 +430,16 @@ def play(
 
     Raises:
         TrajectoryMismatchError: the joints do not match.
+        StateError: a timeout that is not ``None`` nor a finite number > 0.
+        VizError: a speed that is not a finite number > 0, a port out of 1..65535.
         ViewerServerError: the server cannot start (busy port) or does not answer.
         BrowserTimeoutError: ``wait`` and no browser connected within ``timeout``.
     """
     if not (isinstance(speed, (int, float)) and np.isfinite(speed) and speed > 0):
         raise VizError(f"speed must be a positive number, got {speed!r}")
+    timeout = check_timeout(timeout, "timeout", none_ok=True)
+    if viewer is None and port is not None:
+        check_port(port, "port")
     say = log or (lambda text: print(text, flush=True))
     scene = ArmScene(arm)
     check_trajectory(scene, trajectory)
