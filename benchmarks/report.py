@@ -50,7 +50,9 @@ def markdown(results: dict[str, Any]) -> str:
     ]
     for t in results["targets"]:
         met = "—" if t["met"] is None else ("yes" if t["met"] else "**no**")
-        out.append(f"| {t['name']} | >= {t['goal']:g}x | {_num(t['ratio'])}x | {met} |")
+        unit = t.get("unit", "x")
+        out.append(f"| {t['name']} | {'<=' if t.get('at_most') else '>='} {t['goal']:g}{unit} | "
+                   f"{_num(t['ratio'])}{unit} | {met} |")
     sec = results["sections"]
     if "per_call" in sec:
         out += ["", "## 1. Per-call cost [us per call, from Python]", ""]
@@ -82,21 +84,24 @@ def markdown(results: dict[str, Any]) -> str:
         th = sec["throughput"]
         out += ["", f"## 3. Batched throughput [M motion-steps/s], RK4, dt = {th['dt']:g} s, "
                 f"{th['threads']} threads", "",
-                "| B | steps | closed-form | pinocchio | mujoco rollout | closed-form / mujoco | pinocchio / mujoco |",
-                "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+                "| B | steps | compiled | closed-form | pinocchio | mujoco rollout | compiled / mujoco "
+                "| closed-form / mujoco | pinocchio / mujoco |",
+                "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in th["rows"]:
             rate = r["motion_steps_per_second"]
             mj = rate.get("mujoco rollout")
-            ratio = [(_num(rate[k] / mj) if rate.get(k) and mj else "—") for k in ("closed-form", "pinocchio")]
-            out.append(f"| {r['B']} | {r['steps']} | {_rate(rate.get('closed-form'))} | {_rate(rate.get('pinocchio'))}"
-                       f" | {_rate(mj)} | {ratio[0]} | {ratio[1]} |")
+            ours = ("compiled", "closed-form", "pinocchio")
+            ratio = [(_num(rate[k] / mj) if rate.get(k) and mj else "—") for k in ours]
+            out.append(f"| {r['B']} | {r['steps']} | " + " | ".join(_rate(rate.get(k)) for k in ours)
+                       + f" | {_rate(mj)} | " + " | ".join(ratio) + " |")
     if "threads" in sec:
         out += ["", "## 4. Thread scaling [M motion-steps/s], RK4", "",
-                "| B | threads | closed-form | pinocchio | mujoco rollout |", "| ---: | ---: | ---: | ---: | ---: |"]
+                "| B | threads | compiled | closed-form | pinocchio | mujoco rollout |",
+                "| ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in sec["threads"]["rows"]:
             rate = r["motion_steps_per_second"]
-            out.append(f"| {r['B']} | {r['threads']} | {_rate(rate.get('closed-form'))} "
-                       f"| {_rate(rate.get('pinocchio'))} | {_rate(rate.get('mujoco rollout'))} |")
+            out.append(f"| {r['B']} | {r['threads']} | " + " | ".join(
+                _rate(rate.get(k)) for k in ("compiled", "closed-form", "pinocchio", "mujoco rollout")) + " |")
     if "memory" in sec:
         mem = sec["memory"]
         out += ["", "## Memory", ""]
@@ -106,6 +111,26 @@ def markdown(results: dict[str, Any]) -> str:
             out.append(f"{mem['B']:,} two-link motions, {mem['steps']} steps, S = 2, chunks of {mem['chunk_size']:,}: "
                        f"peak RSS {mem['peak_rss_mib']:.0f} MiB (after imports {mem['baseline_rss_mib']:.0f} MiB; "
                        f"inputs and outputs {mem['inputs_and_outputs_mib']:.0f} MiB), {mem['seconds']:.2f} s.")
+    if "batch_work_precision" in sec:
+        out += ["", "## 5. Work-precision of a batch on any URDF (through Pinocchio), 2 s from random starts", ""]
+        for arm in sec["batch_work_precision"]["arms"]:
+            out += [f"**{arm['arm']}** (nv = {arm['nv']}, B = {arm['B']}, {arm['threads']} threads; the two "
+                    f"engines' references differ by {arm['reference_difference']:.2g})", "",
+                    "| engine | method | setting | final-state error | evaluations a motion | seconds |",
+                    "| --- | --- | --- | ---: | ---: | ---: |"]
+            for r in arm["runs"]:
+                out.append(f"| {r['engine']} | {r['method']} | {r['setting']} | {r['error']:.2g} | "
+                           f"{r['mean_nfev']:.0f} | {r['seconds']:.3g} |")
+            out.append("")
+    if "flip_map" in sec:
+        fm = sec["flip_map"]
+        out += ["", f"## 6. Flip-time map {fm['grid'][0]} x {fm['grid'][1]}, {fm['t_final']:g} s, RK4 dt "
+                f"{fm['dt']:g} s, {fm['workers']} Dask workers, end to end", "",
+                "| backend | seconds | M motion-steps/s |", "| --- | ---: | ---: |"]
+        for backend, secs in fm["seconds"].items():
+            out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} |")
+        out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} (largest flip-time difference "
+                f"{fm['max_flip_time_difference_s']:.2g} s)."]
     for t in results["targets"]:
         if t.get("why"):
             out += ["", f"**{t['name']}**: {t['why']}"]
@@ -137,7 +162,7 @@ def plots(results: dict[str, Any], stem: Path) -> list[Path]:
     th = sec.get("throughput", {}).get("rows")
     if th:
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
-        for engine in ("closed-form", "pinocchio", "mujoco rollout"):
+        for engine in ("compiled", "closed-form", "pinocchio", "mujoco rollout"):
             pts = [(r["B"], r["motion_steps_per_second"].get(engine)) for r in th]
             pts = [(b, x) for b, x in pts if x]
             if pts:

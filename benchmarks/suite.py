@@ -15,14 +15,14 @@ from typing import Any
 
 from twolink_pin.errors import OutputPathError, ParameterError
 
-from . import per_call, throughput, work_precision
+from . import batch_work_precision, flip_map, per_call, throughput, work_precision
 from .arms import ARMS_FULL, ARMS_QUICK
 from .mjcf import import_mujoco
 from .report import markdown, plots, write_atomic, write_json
 from .timing import machine
 
 SCHEMA = "twolink-bench/1"
-SECTIONS = ("per_call", "work_precision", "throughput", "threads", "memory")
+SECTIONS = ("per_call", "work_precision", "throughput", "threads", "memory", "batch_work_precision", "flip_map")
 NOISE_NOTE = (
     "Timings are medians of repeats on the machine described above; when it is shared with other "
     "jobs (as during development: 2 cores, several users) they are noisy, and multi-threaded runs "
@@ -41,68 +41,82 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return a / b if a and b else None
 
 
-def _aba_bound(sections: dict[str, Any], mujoco_rate: float | None) -> float | None:
-    """MuJoCo's RK4 step time over 4 x Pinocchio's batched ABA per state (two-link, section 1)."""
-    record = next((r for r in sections.get("per_call", []) if r["arm"] == "two-link" and r.get("timings_us")), None)
-    if record is None or not mujoco_rate:
-        return None
-    aba_us = record["timings_us"]["forward_dynamics"].get("pinocchio abaInParallel, per state of 10^4, 1 thread")
-    return (1e6 / mujoco_rate) / (4.0 * aba_us) if aba_us else None
+def _target(name: str, goal: float, measured: float | None, *, at_most: bool = False,
+            unit: str = "x") -> dict[str, Any]:
+    """One target: met when ``measured`` is at least (or with ``at_most``, at most) ``goal``."""
+    met = None if measured is None else (measured <= goal if at_most else measured >= goal)
+    return {"name": name, "goal": goal, "ratio": measured, "met": met, "at_most": at_most, "unit": unit}
 
 
-def _why(ratio: float | None, goal: float, profile: list[dict[str, Any]], context: str) -> str:
-    if ratio is None:
+def _why_short(entry: dict[str, Any], context: str, profile: list[dict[str, Any]] | None = None) -> str:
+    if entry["ratio"] is None:
         return "not measured (its section was not run, or the engines disagreed)."
-    top = "; ".join(f"{p['function']} {100 * p['own_fraction']:.0f}% ({p['calls']} calls)" for p in profile[:4])
-    return (f"missed: {ratio:.2g}x where {goal:g}x was the goal ({goal / ratio:.2g}x short). {context} "
-            f"Profile (own time): {top}.")
+    measured, goal = entry["ratio"], entry["goal"]
+    by = measured / goal if entry["at_most"] else goal / measured
+    top = "; ".join(f"{p['function']} {100 * p['own_fraction']:.0f}% ({p['calls']} calls)" for p in (profile or [])[:4])
+    return (f"missed: {measured:.3g}{entry['unit']} where {'<=' if entry['at_most'] else '>='} {goal:g}{entry['unit']} "
+            f"was the goal ({by:.2g}x short). {context}" + (f" Profile (own time): {top}." if top else ""))
 
 
 def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
-    """The issue's three targets, each with the measured ratio and, when missed, why."""
+    """The issue's targets, each with what was measured in this run and, when missed, why."""
     out = []
     th = sections.get("throughput")
-    threads_rows = sections.get("threads", {}).get("rows", [])
-    one_thread = next((r for r in threads_rows if r["B"] == 2000 and r["threads"] == 1), None)
-    for engine, goal, context in (
-        ("closed-form", 10.0, "The closed form is NumPy: an RK4 step is 4 evaluations of ~30 array "
-                              "operations over a chunk (4 of them trigonometric), on up to 'threads' Python "
-                              "threads of separate chunks, whose per-call overhead holds the GIL."),
-        ("pinocchio", 3.0, "Each RK4 stage is one abaInParallel call (inside backends.py acceleration, "
-                           "whose own time includes it: cProfile does not see into Boost.Python) plus NumPy "
-                           "for the spring and damping torques and the stage sums; with OpenMP threads on a "
-                           "busy machine every call waits for a descheduled thread."),
-    ):
-        ratio = _ratio(_rate_at(th, 2000, engine), _rate_at(th, 2000, "mujoco rollout")) if th else None
-        entry: dict[str, Any] = {
-            "name": f"{engine} batch vs mujoco.rollout, B = 2000, RK4, all cores",
-            "goal": goal, "ratio": ratio, "met": None if ratio is None else ratio >= goal,
-        }
-        if engine == "pinocchio" and one_thread is not None:
-            rates = one_thread["motion_steps_per_second"]
-            entry["ratio_one_thread"] = _ratio(rates.get("pinocchio"), rates.get("mujoco rollout"))
-            bound = _aba_bound(sections, rates.get("mujoco rollout"))
-            if bound is not None:
-                entry["bound_from_aba"] = bound
-                context += (f" Four batched ABA calls per RK4 step at section 1's per-state cost would allow at "
-                            f"most {bound:.2g}x over MuJoCo's 1-thread rollout, before any NumPy work.")
-        if ratio is None:
-            entry["why"] = _why(None, goal, [], context)
-        elif not entry["met"]:
-            entry["profile"] = throughput.profile_batch(engine)
-            if entry.get("ratio_one_thread"):
-                context += f" On 1 thread (section 4) the ratio was {entry['ratio_one_thread']:.2g}x."
-            entry["why"] = _why(ratio, goal, entry["profile"], context)
+    ratio = _ratio(_rate_at(th, 2000, "compiled"), _rate_at(th, 2000, "mujoco rollout")) if th else None
+    entry = _target("two-link batch, B = 2000, RK4, dt 1 ms, all cores: compiled vs mujoco.rollout", 30.0, ratio)
+    if entry["met"] is False:
+        entry["profile"] = throughput.profile_batch("compiled")
+        entry["why"] = _why_short(entry, "The compiled kernel integrates each motion whole (no Python per step); "
+                                         "on a shared machine its threads wait for descheduled cores.",
+                                  entry["profile"])
+    out.append(entry)
+    for arm in (sections.get("batch_work_precision") or {}).get("arms", []):
+        entry = _target(f"any-URDF batch ({arm['arm']} via Pinocchio), final-state error 1e-8, B = {arm['B']}, "
+                        f"{arm['t_final']:g} s: dop853 vs mujoco.rollout at its fastest RK4 step reaching it",
+                        3.0, arm.get("speedup"))
+        if entry["met"] is not True:
+            ours = arm["at_target"].get("twolink simulate_batch")
+            theirs = arm["at_target"].get("mujoco rollout")
+            entry["why"] = _why_short(entry, (
+                f"Ours: {ours['setting']}, {ours['mean_nfev']:.0f} evaluations a motion (12 batched abaInParallel "
+                f"calls a step, 3 more for a dense output); MuJoCo: {theirs['setting']}, "
+                f"{theirs['mean_nfev']:.0f} evaluations a motion, compiled end to end. Each of our evaluations pays "
+                "NumPy for the stage sums and the spring and damping torques besides the ABA.")
+                if ours and theirs else "One engine reached no run at the target error.", arm.get("profile"))
         out.append(entry)
     wp = sections.get("work_precision")
     speedup = (wp or {}).get("at_target", {}).get("speedup") if wp else None
-    entry = {"name": "one paper motion at 1e-8 final-state error vs MuJoCo's Python mj_step loop",
-             "goal": 2.0, "ratio": speedup, "met": None if speedup is None else speedup >= 2.0}
-    if entry["met"] is False or speedup is None:
-        entry["why"] = _why(speedup, 2.0, (wp or {}).get("profile", []),
-                            "SciPy's adaptive solvers step in Python (several NumPy calls per stage and a "
-                            "Python right-hand side per evaluation), while MuJoCo's RK4 step is compiled; "
-                            "at this accuracy DOP853 takes fewer evaluations, but each costs far more.")
+    entry = _target("one paper motion at 1e-8 final-state error: simulate vs MuJoCo's Python mj_step loop", 20.0,
+                    speedup)
+    if entry["met"] is not True:
+        entry["why"] = _why_short(entry, "simulate runs SciPy's DOP853 compiled for the two-link arm; the rest is "
+                                         "Python around it (argument checks, the trajectory's energies).",
+                                  (wp or {}).get("profile", []))
+    out.append(entry)
+    record = next((r for r in sections.get("per_call", []) if r["arm"] == "two-link" and r.get("timings_us")), None)
+    fd = (record or {}).get("timings_us", {}).get("forward_dynamics", {})
+    arm_us, aba_us = fd.get("twolink Arm.forward_dynamics"), fd.get("pinocchio aba")
+    entry = _target("Arm.forward_dynamics, one call from Python, two-link: time over pin.aba's", 2.0,
+                    _ratio(arm_us, aba_us), at_most=True)
+    if entry["met"] is False:
+        entry["why"] = _why_short(entry, "Each call converts and checks q, v and tau and adds the spring and damping "
+                                         "torques in NumPy before pin.aba; NumPy's per-call overhead on 2-element "
+                                         "arrays is about the cost of the ABA itself.")
+    out.append(entry)
+    fm = sections.get("flip_map")
+    entry = _target(f"flip-time map {'x'.join(map(str, fm['grid'])) if fm else '512x512'}, 10 s, RK4 dt 0.01, "
+                    "2 workers: compiled vs NumPy closed form", 5.0, (fm or {}).get("speedup"))
+    if entry["met"] is not True:
+        entry["why"] = _why_short(entry, "The end-to-end time includes starting and stopping the local Dask cluster "
+                                         "and the Zarr writes, which the kernels do not speed up.")
+    out.append(entry)
+    mem = sections.get("memory")
+    peak = None if mem is None or "error" in mem else mem.get("peak_rss_mib")
+    entry = _target("memory: 10^6 two-link motions, 2 samples, peak RSS", 400.0, peak, at_most=True, unit=" MiB")
+    if entry["met"] is False:
+        entry["why"] = _why_short(entry, f"After the imports alone the process holds {mem['baseline_rss_mib']:.0f} MiB "
+                                         "(NumPy, SciPy, Pinocchio, numba's LLVM); the inputs and outputs add "
+                                         f"{mem['inputs_and_outputs_mib']:.0f} MiB.")
     out.append(entry)
     return out
 
@@ -145,6 +159,8 @@ def run_suite(*, quick: bool, out: Path, make_plots: bool = True, sections: tupl
         "throughput": lambda: throughput.run_throughput(quick=quick),
         "threads": lambda: throughput.run_threads(quick=quick),
         "memory": lambda: throughput.run_memory(quick=quick),
+        "batch_work_precision": lambda: batch_work_precision.run(quick=quick),
+        "flip_map": lambda: flip_map.run(quick=quick),
     }
     chosen = [name for name in SECTIONS if name in sections]
     for i, name in enumerate(chosen, 1):

@@ -4,8 +4,8 @@ million motions.
 Throughput is motion-steps per second: B motions times N fixed RK4 steps of dt = 1 ms
 divided by the wall time.  The contenders run the same arm (the two-link arm with
 springs and damping), the same integrator (classical RK4), the same dt and the same
-threads: :func:`twolink_pin.simulate_batch` on the closed form and on Pinocchio's
-``abaInParallel``, and ``mujoco.rollout``.  Before any speed, the final states of the
+threads: :func:`twolink_pin.simulate_batch` on the compiled kernels, on the NumPy closed
+form and on Pinocchio's ``abaInParallel``, and ``mujoco.rollout``.  Before any speed, the final states of the
 three are compared; a contender that ends elsewhere is reported, not timed.
 """
 
@@ -31,7 +31,7 @@ from .mjcf import import_mujoco, mujoco_model
 from .timing import profile_top, wall
 
 DT = 1e-3  # [s]
-ENGINES = ("closed-form", "pinocchio", "mujoco rollout")
+ENGINES = ("compiled", "closed-form", "pinocchio", "mujoco rollout")
 
 FinalState = tuple[np.ndarray, np.ndarray]  # q [rad], v [rad/s], each (B, nv)
 #: ``(q0, v0, steps) -> (q, v)`` after ``steps`` RK4 steps of :data:`DT`.
@@ -103,6 +103,7 @@ def _contenders(arm: Arm, mj: MujocoRollout, threads: int) -> dict[str, Contende
         return go
 
     return {
+        "compiled": ours("compiled"),
         "closed-form": ours("closed-form"),
         "pinocchio": ours("pinocchio"),
         "mujoco rollout": lambda q0, v0, steps: mj.run(q0, v0, steps, threads),

@@ -175,11 +175,57 @@ def test_quick_bench_engines_agree_before_any_speed(quick_run):
 def test_quick_bench_reports_targets_as_ratios_and_memory(quick_run):
     _, results, _ = quick_run
     targets = results["targets"]
-    assert len(targets) == 3
+    assert len(targets) == 7  # compiled batch, two any-URDF arms, one motion, Arm call, flip map, memory
     for t in targets:
-        assert t["ratio"] is not None and math.isfinite(t["ratio"]) and t["ratio"] > 0
-        assert t["met"] == (t["ratio"] >= t["goal"])
+        assert t["ratio"] is not None and math.isfinite(t["ratio"]) and t["ratio"] > 0, t["name"]
+        assert t["met"] == (t["ratio"] <= t["goal"] if t["at_most"] else t["ratio"] >= t["goal"])
         if not t["met"]:
-            assert t["why"].startswith("missed:") and "Profile" in t["why"]
+            assert t["why"].startswith("missed:"), t
     memory = results["sections"]["memory"]
     assert memory["B"] == 1_000_000 and memory["finite"] and memory["peak_rss_mib"] > memory["baseline_rss_mib"]
+    fm = results["sections"]["flip_map"]
+    assert fm["maps_agree"], fm
+    for arm in results["sections"]["batch_work_precision"]["arms"]:
+        errors = {r["setting"]: r["error"] for r in arm["runs"] if r["engine"] == "mujoco rollout"}
+        assert errors["dt=0.001"] < errors["dt=0.004"]  # RK4 converges as its step shrinks
+
+
+def _sections(**over):  # noqa: ANN003, ANN202
+    """Synthetic section results: every target met, unless ``over`` changes a number."""
+    sections = {
+        "throughput": {"rows": [{"B": 2000, "motion_steps_per_second": {"compiled": 40.0, "mujoco rollout": 1.0}}]},
+        "batch_work_precision": {"arms": [{"arm": "ur5", "B": 2000, "t_final": 2.0, "speedup": 4.0, "at_target": {
+            "twolink simulate_batch": {"setting": "rtol=1e-10", "mean_nfev": 900.0},
+            "mujoco rollout": {"setting": "dt=0.002", "mean_nfev": 4000.0}}}]},
+        "work_precision": {"at_target": {"speedup": 25.0}, "profile": []},
+        "per_call": [{"arm": "two-link", "timings_us": {"forward_dynamics": {
+            "twolink Arm.forward_dynamics": 2.0, "pinocchio aba": 1.2}}}],
+        "flip_map": {"grid": [512, 512], "speedup": 6.0},
+        "memory": {"peak_rss_mib": 350.0, "baseline_rss_mib": 290.0, "inputs_and_outputs_mib": 60.0},
+    }
+    sections.update(over)
+    return sections
+
+
+def test_each_verdict_follows_its_numbers(monkeypatch):
+    from twolink_pin.benchmarks import suite
+
+    monkeypatch.setattr(suite.throughput, "profile_batch", lambda backend: [])
+    assert all(t["met"] for t in suite.targets(_sections()))
+    changed = {
+        0: {"throughput": {"rows": [{"B": 2000,
+                                     "motion_steps_per_second": {"compiled": 20.0, "mujoco rollout": 1.0}}]}},
+        2: {"work_precision": {"at_target": {"speedup": 12.0}, "profile": []}},
+        3: {"per_call": [{"arm": "two-link", "timings_us": {"forward_dynamics": {
+            "twolink Arm.forward_dynamics": 3.0, "pinocchio aba": 1.2}}}]},
+        4: {"flip_map": {"grid": [512, 512], "speedup": 3.0}},
+        5: {"memory": {"peak_rss_mib": 450.0, "baseline_rss_mib": 290.0, "inputs_and_outputs_mib": 60.0}},
+    }
+    for index, over in changed.items():
+        verdicts = suite.targets(_sections(**over))
+        assert [t["met"] for t in verdicts] == [i != index for i in range(len(verdicts))], index
+        assert verdicts[index]["why"].startswith("missed:")
+    slow = _sections()
+    slow["batch_work_precision"]["arms"][0]["speedup"] = 2.0
+    verdicts = suite.targets(slow)
+    assert verdicts[1]["met"] is False and "900 evaluations a motion" in verdicts[1]["why"]
