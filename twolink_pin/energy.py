@@ -18,17 +18,24 @@ adding :func:`welded_gravity_energy`.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple, TypeVar
+from typing import Any, NamedTuple, Protocol, TypeVar
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from .arm import Arm
 
 T = TypeVar("T", float, np.ndarray)
 
 
-def welded_gravity_energy(arm: Arm) -> float:
+class ArmLike(Protocol):
+    """What the welded-body energy needs of an :class:`~twolink_pin.arm.Arm` (its
+    Pinocchio model, gravity set); a protocol, so this module does not import the arm's."""
+
+    @property
+    def model(self) -> Any:  # pinocchio.Model
+        """The Pinocchio model."""
+        ...
+
+
+def welded_gravity_energy(arm: ArmLike) -> float:
     """The gravitational potential [J] of the bodies welded to the world.
 
     ``-m0 g . c0`` for the root link and the links fixed to it (mass ``m0`` [kg], centre
@@ -61,7 +68,7 @@ class Energy(NamedTuple):
     spring: float | np.ndarray
     total: float | np.ndarray
 
-    def with_welded_bodies(self, arm: Arm) -> Energy:
+    def with_welded_bodies(self, arm: ArmLike) -> Energy:
         """These energies in Drake's convention: :attr:`gravity` and :attr:`total` count
         the bodies welded to ``arm``'s world too (plus :func:`welded_gravity_energy`)."""
         offset = welded_gravity_energy(arm)
