@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
-from twolink_pin.identify import Recording, identify
+from twolink_pin.identify import Recording, excitation_motion, identify
 
 P = TwoLinkParameters.paper("printed")
 SPRINGS = [Spring(40.0, 0.3), Spring(15.0, -0.2)]
@@ -65,36 +65,20 @@ def test_the_identified_arm_carries_the_identified_values(free_run, source_arm):
                                .forward_dynamics(q, v), rtol=1e-7)
 
 
-def _ur5_driven(friction):
-    arm = load_arm("erd:ur5", springs=[Spring(k, q0) for k, q0 in zip([5, 8, 3, 1, 0.5, 0.2],
-                                                                      [0.1, -0.2, 0.3, 0.0, 0.5, -0.4])],
-                   damping=[0.5, 0.4, 0.3, 0.1, 0.1, 0.05])
-    t = np.linspace(0.0, 4.0, 201)
-    rng = np.random.default_rng(3)
-    freq = rng.uniform(0.3, 1.2, size=(3, 6))
-    amp = rng.uniform(0.1, 0.4, size=(3, 6))
-    phase = rng.uniform(0, 2 * np.pi, size=(3, 6))
-    arg = 2 * np.pi * freq[None] * t[:, None, None] + phase[None]
-    q = (amp * np.sin(arg)).sum(1)
-    v = (amp * 2 * np.pi * freq * np.cos(arg)).sum(1)
-    a = (-amp * (2 * np.pi * freq) ** 2 * np.sin(arg)).sum(1)
-    tau = np.array([arm.inverse_dynamics(q[i], v[i], a[i]) for i in range(len(t))]) + friction * np.sign(v)
-    return arm, Recording(t=t, q=q, joint_names=arm.joint_names, tau=tau, v=v, a=a, source="ur5 driven")
-
-
-def test_a_driven_ur5_is_recovered_exactly_with_friction():
+def test_a_driven_ur5_on_an_excitation_motion_is_recovered_exactly_with_friction():
+    springs = [Spring(k, q0) for k, q0 in zip([5, 8, 3, 1, 0.5, 0.2], [0.1, -0.2, 0.3, 0.0, 0.5, -0.4])]
+    arm = load_arm("erd:ur5", springs=springs, damping=[0.5, 0.4, 0.3, 0.1, 0.1, 0.05])
     friction = np.array([1.0, 2.0, 1.5, 0.3, 0.2, 0.1])
-    arm, rec = _ur5_driven(friction)
-    source = load_arm("erd:ur5")
+    motion = excitation_motion(load_arm("erd:ur5"), 4.0, friction=True, trials=1, iterations=30, samples=201)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        result = identify(source, rec, friction=True, derivatives="recorded")
-    truth = result.values_for(arm, coulomb=friction)
-    values = np.array([e.value for e in result.estimates])
-    excited = np.array([e.status != "not excited" for e in result.estimates])
-    assert excited.all()
-    np.testing.assert_allclose(values, truth, rtol=1e-8, atol=1e-8)
+        warnings.simplefilter("error")  # a well-excited motion: no excitation warning
+        result = identify(load_arm("erd:ur5"), motion.recording(arm, coulomb=friction), friction=True,
+                          derivatives="recorded")
+    assert all(e.status == "identified" for e in result.estimates)
+    np.testing.assert_allclose([e.value for e in result.estimates], result.values_for(arm, coulomb=friction),
+                               rtol=1e-8, atol=1e-8)
     np.testing.assert_allclose(result.coulomb, friction, rtol=1e-8)
+    np.testing.assert_allclose([r.value for r in result.rest_angles], [s.rest_angle for s in springs], atol=1e-8)
 
 
 SEEDS = 40

@@ -8,7 +8,7 @@ import warnings
 from pathlib import Path
 
 from .._atomic import atomic_write
-from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError
+from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..loading import load_arm
@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         with_inertia = True
         try:
             identified = result.arm()
-        except IdentificationError as err:
+        except (IdentificationError, URDFError) as err:
             warnings.warn(f"{err}; the URDF keeps SOURCE's inertias", ExcitationWarning, stacklevel=1)
             with_inertia = False
             identified = result.arm(inertia=False)

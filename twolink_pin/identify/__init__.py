@@ -13,23 +13,29 @@ motion).  See ``docs/identify.md``.
 
 from .base_parameters import BaseParameters, base_parameters
 from .estimate import identify
+from .excitation import Excitation, excitation_motion
 from .filtering import SavitzkyGolay, savitzky_golay
 from .recording import Recording
 from .regressor import Parameter, parameter_values, regressor, standard_parameters
 from .result import Estimate, IdentificationResult, RestAngle
+from .validation import Validation, validate
 
 __all__ = [
     "BaseParameters",
     "Estimate",
+    "Excitation",
     "IdentificationResult",
     "Parameter",
     "Recording",
     "RestAngle",
     "SavitzkyGolay",
+    "Validation",
     "base_parameters",
+    "excitation_motion",
     "identify",
     "parameter_values",
     "regressor",
     "savitzky_golay",
     "standard_parameters",
+    "validate",
 ]

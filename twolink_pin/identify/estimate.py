@@ -451,6 +451,8 @@ def _result(arm: Arm, recs: Sequence[Recording], parameters: Sequence[Parameter]
             base: BaseParameters, unknown: Sequence[int], known: dict[int, float], fit: _Fit, free: bool,
             how: Sequence[str], friction: bool, inertia: str) -> IdentificationResult:
     names = base.names()
+    columns = np.linalg.norm(structural_regressor(arm, friction=friction), axis=0)
+    invisible = tuple(int(i) for i in np.flatnonzero(columns == 0.0) if int(i) in set(unknown))
     estimates = []
     prior_base = base.values(prior[list(unknown)])
     for row, i in enumerate(base.independent):
@@ -486,4 +488,5 @@ def _result(arm: Arm, recs: Sequence[Recording], parameters: Sequence[Parameter]
         recordings=tuple(r.source for r in recs),
         base_matrix=base.matrix(),
         unknown=tuple(unknown),
+        invisible=invisible,
     )

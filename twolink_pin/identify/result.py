@@ -88,6 +88,8 @@ class IdentificationResult:
         recordings: Where the samples came from.
         base_matrix: ``T`` with ``base = T @ theta[unknown]``.
         unknown: Indices of the standard parameters that were not known.
+        invisible: Indices of the standard parameters that no joint torque depends on
+            (zero columns of the regressor, e.g. ``Ixx`` of a planar arm's links).
     """
 
     source_arm: Arm
@@ -106,6 +108,7 @@ class IdentificationResult:
     recordings: tuple[str, ...]
     base_matrix: FloatArray
     unknown: tuple[int, ...]
+    invisible: tuple[int, ...] = ()
 
     # ------------------------------------------------------------------ values
     def estimate(self, name: str) -> Estimate:
@@ -149,6 +152,28 @@ class IdentificationResult:
         kq0 = self._passive("kq0")
         return tuple(Spring(float(ki), float(s / ki) if ki > 0 else 0.0) for ki, s in zip(k, kq0))
 
+    def physical_body(self, joint: int) -> FloatArray:
+        """The ten dynamic parameters of the body of ``joint`` (index), with the inertia
+        entries no torque depends on (:attr:`invisible` ``Ixx``, ``Iyy``, ``Izz``) raised
+        just enough that the inertia about the centre of mass is one a rigid body can
+        have (principal moments >= 0 and each at most the sum of the other two); the
+        dynamics are unchanged."""
+        theta = np.array(self.standard_values[10 * joint:10 * (joint + 1)], dtype=float)
+        free = [offset for offset in (4, 6, 9) if 10 * joint + offset in self.invisible]
+        if not free or not theta[0] > 0.0:
+            return theta
+        c = theta[1:4] / theta[0]
+        shift = theta[0] * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+        for _ in range(50):
+            tensor = np.array([[theta[4], theta[5], theta[7]], [theta[5], theta[6], theta[8]],
+                               [theta[7], theta[8], theta[9]]]) - shift
+            p1, p2, p3 = np.linalg.eigvalsh(tensor)
+            deficit = max(-p1, p3 - p1 - p2, 0.0)
+            if deficit <= 1e-12 * max(abs(p3), 1e-300):
+                break
+            theta[free] += deficit * (1.0 + 1e-6) + 1e-15
+        return theta
+
     # ------------------------------------------------------------------ arm and URDF
     def urdf(self, *, inertia: bool = True) -> str:
         """The source arm's URDF with the identified springs (the Gazebo tags), damping,
@@ -157,7 +182,7 @@ class IdentificationResult:
         nv = self.source_arm.nv
         inertials = None
         if inertia and self.inertia == "identify":
-            inertials = [self.standard_values[10 * j:10 * (j + 1)] for j in range(nv)]
+            inertials = [self.physical_body(j) for j in range(nv)]
         friction = self.coulomb
         return identified_urdf(self.source_arm, inertials=inertials,
                                stiffness=np.array([s.stiffness for s in springs]),
