@@ -86,6 +86,12 @@ REFUSED = {
                       r"joint 'mount' origin rpy='inf' is not finite"),
     "nan box size": (_swap('<box size="0.2 0.2 0.1" />', '<box size="0.2 nan 0.1" />'),
                      r"link 'base_link' visual 1 'base_block' box size='nan' is not finite"),
+    "2_000 mimic multiplier": (_swap(JOINT2_END, '<axis xyz="0.0 0.0 1.0" /><mimic joint="joint1" multiplier="2_0"/>'
+                                              '\n  </joint>\n  <joint name="tip_joint"'),
+                               r"joint 'joint2' mimic multiplier='2_0' is not a number"),
+    "bad safety controller": (_swap(JOINT2_END, '<axis xyz="0.0 0.0 1.0" /><safety_controller k_velocity="1 "/>'
+                                                '\n  </joint>\n  <joint name="tip_joint"'),
+                              r"joint 'joint2' safety_controller k_velocity='1 ' is not a number"),
     "2_000 colour": (_swap('<color rgba="0.5 0.5 0.5 1.0" />', '<color rgba="0.5 0.5 0.5 1_0" />'),
                      r"material color rgba='1_0' is not a number"),
 }

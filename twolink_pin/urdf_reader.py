@@ -367,7 +367,10 @@ def _joints(
         jtype = _joint_type(source, joint, name)
         where = f"joint '{name}'"
         for tag in _JOINT_CHILDREN:
-            _one(source, joint, tag, where)
+            element = _one(source, joint, tag, where)
+            if element is not None:
+                for attr in _JOINT_NUMBERS.get(tag, ()):
+                    _float(source, f"{where} {tag}", attr, element.get(attr), 0.0)
         parent, child = _joint_links(source, joint, where, links, parent_of)
         parent_of[child] = parent
         children[parent].append(child)
@@ -380,6 +383,10 @@ def _joints(
 #: The children a ``<joint>`` has at most once (the C++ parser reads only the first).
 _JOINT_CHILDREN = ("origin", "parent", "child", "axis", "limit", "dynamics", "mimic", "calibration",
                    "safety_controller")
+#: Numeric attributes of joint children that nothing here uses but the C++ parser reads
+#: (a text it cannot read fails the whole model): checked to name them.
+_JOINT_NUMBERS = {"mimic": ("multiplier", "offset"), "calibration": ("rising", "falling"),
+                  "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity")}
 #: Shapes of ``<geometry>`` and their numeric attributes: (attribute, count) pairs.
 _SHAPES: dict[str, tuple[tuple[str, int], ...]] = {
     "box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)), "sphere": (("radius", 1),),

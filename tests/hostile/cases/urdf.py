@@ -290,6 +290,13 @@ def _bad_damping(tmp: Path) -> Thunk:
     return _load(_swap('<axis xyz="0.0 0.0 1.0" />', '<axis xyz="0.0 0.0 1.0" /><dynamics damping="0.5 "/>'))
 
 
+@case("urdf/number-mimic-multiplier-underscore", 5, Refused(URDFError, ("joint 'joint2' mimic multiplier='2_0'",)))
+def _bad_mimic(tmp: Path) -> Thunk:
+    return _load(_swap('<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"',
+                       '<axis xyz="0.0 0.0 1.0" /><mimic joint="joint1" multiplier="2_0"/>\n  </joint>\n'
+                       '  <joint name="tip_joint"'))
+
+
 def _mass_is(value: float) -> Callable[[Any], None]:
     def check(arm: Any) -> None:
         mass = arm.describe()[0].mass
