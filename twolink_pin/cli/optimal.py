@@ -60,11 +60,13 @@ def run(args: argparse.Namespace) -> int:
     lines += [f"task     {task.description}; {first.u.shape[0]} RK4 knots of {first.dt:g} s; "
               + ("FDDP" if limit is None else f"BoxFDDP, torque limit {limit.tolist()} N m"), "",
               comparison.table(), ""]
-    reference = "none" if any(r.label == "none" for r in comparison.rows) else comparison.rows[0].label
+    labels = [r.label for r in comparison.rows]
+    references = [x for x in ("none", "paper") if x in labels] or labels[:1]
     for r in comparison.rows:
-        if r.label != reference:
-            saved = 100 * comparison.saving(r.label, reference)
-            lines.append(f"effort saved by '{r.label}' against '{reference}': {saved:.1f} %")
+        against = [f"{100 * comparison.saving(r.label, ref):.1f} % against '{ref}'" for ref in references
+                   if ref != r.label]
+        if r.label != references[0] and against:
+            lines.append(f"effort saved by '{r.label}': " + ", ".join(against))
     if comparison.co_design is not None:
         lines += ["", f"co-design ({comparison.co_design.stopped})", comparison.co_design.table()]
     lines.append(f"\nsolved in {comparison.seconds:.2f} s in all")
