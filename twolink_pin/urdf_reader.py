@@ -12,17 +12,16 @@ from __future__ import annotations
 import math
 import os
 import re
-import stat
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Container, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
 from .errors import URDFError, URDFWarning
 from .parameters import Spring
+from .urdf_meshes import resolve_meshes
 
 SUPPORTED_JOINT_TYPES = ("revolute", "continuous", "fixed")
 _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST|NOTATION)", re.IGNORECASE)
@@ -618,76 +617,6 @@ def _warn_mimic(source: str, root: ET.Element, joints: list[JointInfo]) -> None:
                   "ignored: coupled joints are not modelled, so it moves as an independent joint")
 
 
-def resolve_mesh(filename: str, package_dirs: Sequence[str | os.PathLike[str]]) -> Path:
-    """The file a URDF mesh ``filename`` names, found only inside ``package_dirs``.
-
-    ``package://PKG/PATH`` and a relative ``PATH`` are looked up under each folder in turn
-    (``DIR/PKG/PATH``, ``DIR/PATH``); ``file:///ABS`` and an absolute path are taken as
-    they are.  Whatever the form, the file must be a regular file whose real path (every
-    symbolic link followed) lies inside one of the folders, and the name may not step up
-    with ``..``; other schemes (``http://``, ``model://``) are refused.
-
-    Raises:
-        URDFError: the mesh cannot be resolved inside the folders (the message says why).
-    """
-    scheme, sep, rest = filename.partition("://")
-    if not sep:
-        scheme, rest = "", filename
-    if scheme not in ("", "package", "file"):
-        raise URDFError(f"mesh {filename!r}: the scheme '{scheme}://' is not supported (package://, file:// "
-                        "or a path)", element=filename)
-    if not rest:
-        raise URDFError(f"mesh {filename!r}: the mesh has no file name", element=filename)
-    if ".." in rest.replace("\\", "/").split("/"):
-        raise URDFError(f"mesh {filename!r}: a mesh path may not step up with '..' (meshes are read only "
-                        "inside the package folders)", element=filename)
-    roots = [Path(os.path.realpath(d)) for d in package_dirs]
-    if not roots:
-        raise URDFError(f"mesh {filename!r}: no package folders to look in (pass package_dirs=)", element=filename)
-    if scheme == "file" or (scheme == "" and os.path.isabs(rest)):
-        if not os.path.isabs(rest):
-            raise URDFError(f"mesh {filename!r}: a file:// mesh needs an absolute path", element=filename)
-        candidates = [Path(rest)]
-    else:
-        candidates = [Path(d) / rest.lstrip("/") for d in package_dirs]
-    for candidate in candidates:
-        if not os.path.lexists(candidate):
-            continue
-        real = Path(os.path.realpath(candidate))
-        if not any(real == r or r in real.parents for r in roots):
-            raise URDFError(f"mesh {filename!r}: {candidate} lies outside the package folders "
-                            f"({', '.join(map(str, roots))}), through a symbolic link or an absolute path; "
-                            "it is not read", element=filename)
-        try:
-            info = real.stat()
-        except OSError as err:
-            raise URDFError(f"mesh {filename!r}: {candidate} cannot be read ({err.strerror})",
-                            element=filename) from err
-        if not stat.S_ISREG(info.st_mode):
-            raise URDFError(f"mesh {filename!r}: {candidate} is not a regular file", element=filename)
-        return real
-    raise URDFError(f"mesh {filename!r}: not found in the package folders ({', '.join(map(str, roots))})",
-                    element=filename)
-
-
-def _resolve_meshes(source: str, root: ET.Element, package_dirs: Sequence[str | os.PathLike[str]]) -> None:
-    """Give every mesh of a ``<visual>`` or ``<collision>`` the real path :func:`resolve_mesh`
-    finds, so Pinocchio reads that file and no other (in place); a visual or collision
-    whose mesh it refuses is removed, with a :class:`URDFWarning` naming the mesh."""
-    for link in root.findall("link"):
-        for shape_el in [e for e in link if e.tag in ("visual", "collision")]:
-            geometry = shape_el.find("geometry")
-            mesh = None if geometry is None else geometry.find("mesh")
-            if mesh is None:
-                continue
-            filename = mesh.get("filename", "")
-            try:
-                mesh.set("filename", str(resolve_mesh(filename, package_dirs)))
-            except URDFError as err:
-                link.remove(shape_el)
-                _warn(f"{source}: link '{link.get('name')}' {shape_el.tag}: {err}; that {shape_el.tag} is left out")
-
-
 def _pinocchio_text(root: ET.Element) -> str:
     """The URDF rewritten for Pinocchio (``root`` is changed in place).
 
@@ -734,7 +663,8 @@ def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS,
 
     ``max_joints`` caps the moving joints (:data:`DEFAULT_MAX_JOINTS`), checked before
     Pinocchio sees the text.  Meshes are resolved inside ``package_dirs`` only (see
-    :func:`resolve_mesh`); a visual whose mesh is not is left out, with a warning.  A
+    :func:`~twolink_pin.urdf_meshes.resolve_mesh`); a visual whose mesh is not is left
+    out, with a warning.  A
     parent link ``world`` that the URDF does not declare is the fixed world frame.
 
     Raises:
@@ -755,7 +685,8 @@ def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS,
     _warn_friction(source, joints)
     _warn_mimic(source, root, joints)
     mesh_files = tuple(m.get("filename", "") for link in links.values() for m in link.iter("mesh"))
-    _resolve_meshes(source, root, package_dirs)
+    for message in resolve_meshes(root, package_dirs):
+        _warn(f"{source}: {message}")
     return URDFDescription(
         source=source,
         text=text,
