@@ -16,7 +16,7 @@ import sys
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
-from ..errors import ParameterError
+from ..errors import ParameterError, StoreError
 from . import _Parser
 from ._common import (
     _number,
@@ -83,6 +83,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--q0", metavar="A,B", help="initial angles [rad] of the joints not swept (default 0)")
     run.add_argument("--v0", metavar="A,B", help="initial velocities [rad/s] of the joints not swept (default 0)")
     run.add_argument("--chunk", type=int, default=4096, metavar="POINTS", help="points per task (default 4096)")
+    run.add_argument("--max-points", type=int, default=None, metavar="N",
+                     help="refuse a study of more points (motions) than N (default 4194304, a 2048 x 2048 map)")
     run.add_argument("--store", required=True, metavar="OUT.zarr", help="the Zarr store (created, or resumed)")
     run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="run on this Dask scheduler instead of a local cluster")
@@ -112,38 +114,86 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=lambda args: (parser.print_help(), 2)[1])
 
 
-def _space(args: argparse.Namespace) -> Space:
-    from ..sweep.grid import Grid, RandomSamples, parse_axis, parse_bounds
+def _max_points(args: argparse.Namespace) -> int:
+    from ..sweep.grid import MAX_POINTS
 
+    given = getattr(args, "max_points", None)
+    if given is None:
+        return MAX_POINTS
+    if given < 1:
+        raise ParameterError(f"--max-points must be >= 1, got {given}", name="--max-points")
+    return int(given)
+
+
+def _space(args: argparse.Namespace) -> Space:
+    from ..sweep.grid import Grid, RandomSamples, check_points, parse_axis, parse_bounds
+
+    limit = _max_points(args)
     if args.grid:
         if args.samples_count is not None:
             raise ParameterError("--samples-count goes with --random, not --grid", name="--samples-count")
-        return Grid(tuple(parse_axis(a) for a in args.grid))
+        return Grid(tuple(parse_axis(a, max_points=limit) for a in args.grid))
     if args.random:
         if args.samples_count is None:
             raise ParameterError("--random needs --samples-count N (the number of points)", name="--samples-count")
+        check_points(args.samples_count, "--samples-count", limit)
         return RandomSamples(tuple(parse_bounds(b) for b in args.random), args.samples_count, args.seed)
     if args.points:
-        return _read_points(args.points)
+        return _read_points(args.points, limit)
     raise ParameterError("give the points: --grid NAME=START:STOP:N (repeatable), --random or --points",
                          name="--grid")
 
 
-def _read_points(path: str) -> PointList:
+#: [bytes] largest --points file read.
+MAX_POINTS_FILE_BYTES = 64 << 20
+
+
+def _read_points(path: str, max_points: int) -> PointList:
+    """The points of a CSV file: a header of variable names, then one point a line.
+
+    The file must be a regular UTF-8 text file of at most :data:`MAX_POINTS_FILE_BYTES`
+    holding at most ``max_points`` points; a binary file (a ``.npz``, say) is refused
+    by its content, before any parsing."""
     import csv
+    import os
+    import stat
 
-    from ..sweep.grid import PointList
+    from ..sweep.grid import PointList, check_points
 
+    what = f"--points {path}"
     try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
+        info = os.stat(path)
+    except (OSError, ValueError) as err:
+        raise ParameterError(f"{what}: cannot be read ({getattr(err, 'strerror', None) or err})",
+                             name="--points", value=path) from err
+    if not stat.S_ISREG(info.st_mode):
+        raise ParameterError(f"{what}: not a regular file (a folder, FIFO or device)", name="--points", value=path)
+    if info.st_size > MAX_POINTS_FILE_BYTES:
+        raise ParameterError(f"{what}: {info.st_size} bytes, over the limit of {MAX_POINTS_FILE_BYTES} for a "
+                             "point list", name="--points", value=path)
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_POINTS_FILE_BYTES + 1)
     except OSError as err:
-        raise ParameterError(f"--points {path}: cannot be read ({err.strerror})", name="--points", value=path) from err
+        raise ParameterError(f"{what}: cannot be read ({err.strerror})", name="--points", value=path) from err
+    if b"\0" in data or data.startswith(b"PK\x03\x04") or data.startswith(b"\x93NUMPY"):
+        raise ParameterError(f"{what}: a binary file, not a CSV of points (a header line of variable names, "
+                             "then one point a line)", name="--points", value=path)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ParameterError(f"{what}: not UTF-8 text (byte {err.start}); expected a CSV of points",
+                             name="--points", value=path) from err
+    try:
+        rows = list(csv.reader(text.splitlines()))
+    except csv.Error as err:
+        raise ParameterError(f"{what}: not a readable CSV ({err})", name="--points", value=path) from err
     if len(rows) < 2:
-        raise ParameterError(f"--points {path}: expected a header line of variable names and at least one point",
+        raise ParameterError(f"{what}: expected a header line of variable names and at least one point",
                              name="--points", value=path)
+    check_points(len(rows) - 1, what, max_points)
     names = [h.strip() for h in rows[0]]
-    table = [[_number(c, f"--points {path} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
+    table = [[_number(c, f"{what} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
     return PointList(tuple(names), tuple(tuple(r) for r in table))
 
 
@@ -151,6 +201,10 @@ def _run(args: argparse.Namespace) -> int:
     from ..loading import load_arm
     from ..sweep import Study, run_study
 
+    if args.retries < 0:
+        raise ParameterError(f"--retries must be >= 0, got {args.retries}", name="--retries", value=args.retries)
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}", name="--workers", value=args.workers)
     space = _space(args)
     keep = [k.strip() for item in (args.keep or ["flip_time"]) for k in item.split(",") if k.strip()]
     arm = load_arm(resolve_source(args.source), **arm_overrides(args))
@@ -159,7 +213,7 @@ def _run(args: argparse.Namespace) -> int:
         method=args.method, samples=args.energy_samples,
         q0=parse_vector(args.q0, "--q0").tolist() if args.q0 else None,
         v0=parse_vector(args.v0, "--v0").tolist() if args.v0 else None,
-        chunk_points=args.chunk, backend=args.backend,
+        chunk_points=args.chunk, backend=args.backend, max_points=_max_points(args),
     )
     bar = None
 
@@ -180,6 +234,8 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+    for index, reason in report.repaired:
+        print(f"{report.store}: recomputed chunk {index}: {reason}")
     if report.chunks_computed == 0:
         print(f"{report.store}: study {study.study_id[:12]} already complete ({report.chunks_total} chunks); "
               "nothing to do")
@@ -199,7 +255,10 @@ def _show(args: argparse.Namespace) -> int:
     study = store.study
     done, total = store.progress()
     if args.json:
-        print(json.dumps({**meta, "chunks_done": done, "chunks_total": total}, indent=2))
+        damaged = store.damaged() if store.has_digests else {}
+        print(json.dumps({**meta, "chunks_done": done, "chunks_total": total, "checksums": store.has_digests,
+                          "damaged_chunks": [{"chunk": list(ix), "reason": why} for ix, why in damaged.items()]},
+                         indent=2))
         return 0
     arm = study.arm
     if "parameters" in arm:
@@ -226,6 +285,16 @@ def _show(args: argparse.Namespace) -> int:
     print(f"keeps       {', '.join(store.array_names())}")
     print(f"chunks      {done}/{total} done ({100.0 * done / total:.1f} %), "
           f"{' x '.join(map(str, study.chunk))} points each")
+    if not store.has_digests:
+        print("checksums   none (a store made before chunk checksums); chunks are not verified")
+        return 0
+    damaged = store.damaged()
+    print(f"checksums   {done - len(damaged)}/{done} done chunks verified")
+    if damaged:
+        first, reason = next(iter(damaged.items()))
+        more = f" (and {len(damaged) - 1} more: {', '.join(map(str, list(damaged)[1:6]))})" if len(damaged) > 1 else ""
+        raise StoreError(f"{store.path}: {len(damaged)} damaged chunk(s): {reason}{more}; run the study again "
+                         "with the same arguments to recompute them", path=str(store.path))
     return 0
 
 

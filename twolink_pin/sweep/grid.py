@@ -39,6 +39,11 @@ PARAMETER_VARIABLES: tuple[str, ...] = ("l1", "l2", "m1", "m2", "lc1", "lc2", "I
 
 _JOINT_VARIABLE = re.compile(r"^(q0|q|v|k|d)([1-9][0-9]*)$")
 
+#: Default largest number of points (motions) of a study: a 2048 x 2048 map.  Every point
+#: is one simulated motion and each axis value is kept in the store's JSON description;
+#: ``max_points=`` (``--max-points``) raises it.
+MAX_POINTS = 2048 * 2048
+
 #: What each kind of variable means, for messages and ``--help``.
 VARIABLE_HELP: dict[str, str] = {
     "q": "initial angle [rad]",
@@ -99,12 +104,26 @@ class Axis:
         return len(self.values)
 
 
-def parse_axis(text: str) -> Axis:
+def check_points(count: int, what: str, max_points: int = MAX_POINTS) -> int:
+    """``count`` (points of a study or values of an axis) if at most ``max_points``.
+
+    Raises:
+        ParameterError: over the limit, naming ``what`` and how to raise it.
+    """
+    limit = int(max_points)
+    if count > limit:
+        raise ParameterError(f"{what}: {count} points, over the limit of {limit} (max_points= or --max-points "
+                             "raises it)", name="max_points", value=count)
+    return count
+
+
+def parse_axis(text: str, *, max_points: int = MAX_POINTS) -> Axis:
     """``"q1=-3.14:3.14:512"`` (range) or ``"k1=0,10,20"`` (list) -> :class:`Axis`.
 
     Raises:
         ParameterError: unknown variable, malformed text, a non-finite bound, STOP <= START,
-            or N not an integer >= 2.
+            N not an integer >= 2, or more than ``max_points`` values (checked before
+            they are made).
     """
     name, sep, body = text.partition("=")
     name = name.strip()
@@ -127,9 +146,11 @@ def parse_axis(text: str) -> Axis:
             raise ParameterError(f"{what}: N must be an integer >= 2, got {parts[2]!r}", name=name, value=text) from err
         if num < 2:
             raise ParameterError(f"{what}: N must be an integer >= 2, got {num}", name=name, value=text)
+        check_points(num, what, max_points)
         if not stop > start:
             raise ParameterError(f"{what}: expected START < STOP, got {start!r} >= {stop!r}", name=name, value=text)
         return Axis.linspace(name, start, stop, num)
+    check_points(body.count(",") + 1, what, max_points)
     values = [_number(part, f"{what} value") for part in body.split(",") if part.strip() != ""]
     if len(set(values)) != len(values):
         raise ParameterError(f"{what}: the list repeats a value", name=name, value=text)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_write
-from ..errors import ParameterError
+from .._atomic import atomic_write, check_output_name
+from ..errors import OutputPathError, ParameterError
 from .quantities import stored_arrays
 from .store import SweepStore
 
@@ -55,10 +55,33 @@ def _component(store: SweepStore, name: str, component: int | str | None) -> tup
     return data[..., i - 1], label
 
 
+def _grid_index(name: str, axis: np.ndarray, value: float) -> int:
+    """The index of the grid value of ``axis`` nearest to ``value``, which must lie within
+    half a grid step of it (the cell that value falls in); anything farther is refused."""
+    j = int(np.argmin(np.abs(axis - value)))
+    if axis.size > 1:
+        steps = np.abs(np.diff(axis))
+        half = 0.5 * float(steps[min(j, steps.size - 1)] if j in (0, axis.size - 1) else max(steps[j - 1], steps[j]))
+    else:
+        half = 1e-9 * max(1.0, abs(float(axis[0])))
+    if abs(float(axis[j]) - value) > half * (1 + 1e-9):
+        raise ParameterError(
+            f"--at {name}={value:g} is not on the grid: {name} has {axis.size} values from {axis[0]:g} to "
+            f"{axis[-1]:g} (a value is taken within half a grid step of a grid value)", name=name, value=value,
+        )
+    return j
+
+
 def _grid_slice(store: SweepStore, values: np.ndarray, x: str, y: str,
                 fixed: Mapping[str, float]) -> tuple[np.ndarray, list[str]]:
     """``values`` (grid shape) restricted to the (y, x) plane: ``(ny, nx)``."""
     names = list(store.study.space.names)
+    for name in fixed:
+        if name not in names:
+            raise ParameterError(f"--at {name}: not a grid axis; the grid sweeps {', '.join(names)}", name=name)
+        if name in (x, y):
+            raise ParameterError(f"--at {name}: {name} is on the map's {'x' if name == x else 'y'} axis; "
+                                 "give --at only for the other axes", name=name)
     index: list[int | slice] = []
     notes = []
     for name in names:
@@ -67,7 +90,7 @@ def _grid_slice(store: SweepStore, values: np.ndarray, x: str, y: str,
             continue
         axis = store.variable(name)
         if name in fixed:
-            j = int(np.argmin(np.abs(axis - float(fixed[name]))))
+            j = _grid_index(name, axis, float(fixed[name]))
         elif axis.size == 1:
             j = 0
         else:
@@ -105,7 +128,8 @@ def plot_map(
         x, y: Swept variables for the horizontal and vertical axes (default: the first two).
         component: For per-link/joint arrays, which one (1-based), or ``"any"`` (flip_time:
             the first flip of either link, the default).
-        fixed: Value of each other grid axis to plot at (the nearest grid value is used).
+        fixed: Value of each other grid axis to plot at: the nearest grid value, which
+            must be within half a grid step (a value off the grid is refused).
         log: Log colour scale (default: on for flip_time).
         title: Figure title (default: the study's arm and duration).
 
@@ -113,12 +137,20 @@ def plot_map(
         The path written.
 
     Raises:
-        StoreError: no such store or array.  ParameterError: unknown axes or component.
+        StoreError: no such store or array, or a damaged chunk.  ParameterError: unknown
+        axes or component, or an ``--at`` value off the grid.  OutputPathError: the
+        folder of ``path`` is missing, or ``path`` is not a ``.png`` name.
     """
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import LogNorm, Normalize
     from matplotlib.figure import Figure
 
+    path = check_output_name(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+    if path.suffix.lower() != ".png":
+        raise OutputPathError(f"{path}: a map is written as PNG; give a name ending in .png", path=str(path))
     if not isinstance(store, SweepStore):
         store = SweepStore.open(store)
     names = list(store.study.space.names)
@@ -166,6 +198,9 @@ def plot_map(
                               shading="flat", rasterized=True)
         ax.set_facecolor("white")
     else:
+        if fixed:
+            raise ParameterError(f"--at is for a grid; this study's points are a {study.space.kind}",
+                                 name="fixed", value=dict(fixed))
         image = ax.scatter(store.variable(x), store.variable(y), c=np.ma.masked_invalid(shown), s=6, norm=norm,
                            cmap=cmap)
     bar = fig.colorbar(image, ax=ax)

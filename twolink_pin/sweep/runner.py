@@ -9,7 +9,9 @@ need no access to the store.  The client writes each chunk, then its completion 
 as soon as it arrives; a worker lost mid-study makes the scheduler run its chunks again
 elsewhere (up to ``distributed.scheduler.allowed-failures`` times), and a task that
 raises is retried ``retries`` times.  Chunks already recorded as done are never
-submitted, so a rerun resumes an interrupted study and does nothing for a finished one.
+submitted, so a rerun resumes an interrupted study and does nothing for a finished one;
+before that, every chunk recorded as done is checked against its digest, and those that
+fail (a deleted, swapped or changed chunk file) are recomputed and named in the report.
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ClusterError, DependencyError, TwoLinkError
+from ..checks import integer, positive
+from ..errors import ClusterError, DependencyError, ParameterError, TwoLinkError
 from .compute import compute_chunk
 from .store import SweepStore
 from .study import Study
@@ -46,6 +49,8 @@ class SweepReport:
         steps: Integration steps per motion.
         seconds: Wall time of the run's computing part [s] (cluster start excluded).
         workers: Workers the cluster had when the run started (0 if none was needed).
+        repaired: Chunks recorded as done that failed their checksum (or could not be
+            read) and were recomputed by this run, with why, in C order.
     """
 
     store: Path
@@ -56,6 +61,7 @@ class SweepReport:
     steps: int
     seconds: float
     workers: int
+    repaired: tuple[tuple[tuple[int, ...], str], ...] = ()
 
     @property
     def motion_steps_per_second(self) -> float:
@@ -125,27 +131,36 @@ def run_study(
         scheduler: Address of an existing Dask scheduler (``tcp://HOST:PORT``); ``None``
             starts a local cluster for the run.
         workers: Workers of the local cluster (default: one per core).
-        retries: Times a chunk whose task raised is tried again.
+        retries: Times a chunk whose task raised is tried again (an integer >= 0).
         progress: Called as ``progress(chunks_done, chunks_total)`` after each chunk is
             stored (and once at the start).
         connect_timeout: Seconds to wait for ``scheduler`` to answer and to have a worker.
 
     Raises:
+        ParameterError: ``retries`` < 0, ``workers`` < 1 or a bad ``connect_timeout``
+            (before the store is made).
         StoreError: the store holds another study or is not a sweep store.
         ClusterError: the scheduler cannot be reached, or a chunk was lost for good.
         SimulationError, ParameterError: from a chunk's simulation, as raised on the worker.
     """
+    retries = integer(retries, "retries", minimum=0, error=ParameterError)
+    if workers is not None:
+        integer(workers, "workers", minimum=1, error=ParameterError)
+    positive(connect_timeout, "connect_timeout", "s", error=ParameterError)
     distributed = _distributed()
     Client, as_completed = distributed.Client, distributed.as_completed  # noqa: N806
 
     sweep_store = SweepStore.create_or_open(store, study)
+    damaged = sweep_store.damaged()  # chunks recorded as done whose data fails its checksum
+    sweep_store.forget(list(damaged))
+    repaired = tuple(sorted(damaged.items()))
     pending = sweep_store.pending()
     total = study.n_chunks
     skipped = total - len(pending)
     if progress is not None:
         progress(skipped, total)
     if not pending:
-        return SweepReport(sweep_store.path, total, skipped, 0, 0, study.steps, 0.0, 0)
+        return SweepReport(sweep_store.path, total, skipped, 0, 0, study.steps, 0.0, 0, repaired)
     cluster = None
     try:
         if scheduler is None:
@@ -200,4 +215,5 @@ def run_study(
     finally:
         if cluster is not None:
             cluster.close()
-    return SweepReport(sweep_store.path, total, skipped, len(pending), points, study.steps, seconds, n_workers)
+    return SweepReport(sweep_store.path, total, skipped, len(pending), points, study.steps, seconds, n_workers,
+                       repaired)

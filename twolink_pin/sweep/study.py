@@ -19,10 +19,12 @@ from ..checks import integer
 from ..errors import ParameterError
 from ..parameters import Spring, TwoLinkParameters
 from .grid import (
+    MAX_POINTS,
     PARAMETER_VARIABLES,
     Grid,
     Region,
     Space,
+    check_points,
     chunk_grid,
     chunk_region,
     chunk_shape,
@@ -137,14 +139,20 @@ class Study:
         v0: Sequence[float] | None = None,
         chunk_points: int = DEFAULT_CHUNK_POINTS,
         backend: str = "auto",
+        max_points: int = MAX_POINTS,
     ) -> Study:
         """Validate and build a study on ``arm``.
 
+        ``max_points`` bounds the points (motions) of ``space`` (default
+        :data:`~twolink_pin.sweep.grid.MAX_POINTS`).
+
         Raises:
             ParameterError: an unknown or out-of-range variable, a variable the arm does not
-                have (joint 3 of a two-joint arm, ``m1`` of a URDF arm), bad times, or
+                have (joint 3 of a two-joint arm, ``m1`` of a URDF arm), bad times, an
+                unknown method or backend, more than ``max_points`` points, or
                 ``flip_time`` on an arm that is not the planar two-link arm.
         """
+        check_points(space.size, f"the study's {space.kind} ({' x '.join(map(str, space.shape))})", max_points)
         study = cls(
             arm=arm_spec(arm), space=space, t_final=t_final, dt=dt, keep=tuple(keep), method=method,
             samples=samples, q0=_float_tuple(q0, arm.nv, "q0"), v0=_float_tuple(v0, arm.nv, "v0"),
@@ -165,6 +173,7 @@ class Study:
             )
         integer(self.samples, "samples", minimum=2, error=ParameterError)
         check_keep(self.keep)
+        self._validate_method()
         steps = round(self.t_final / self.dt)
         if abs(steps * self.dt - self.t_final) > 1e-9 * self.t_final:
             raise ParameterError(
@@ -204,6 +213,23 @@ class Study:
                         f"variable {name}: value {worst!r} out of range; expected {name} {relation} {bound}",
                         name=name, value=worst,
                     )
+
+    def _validate_method(self) -> None:
+        """The method must be a fixed-step integrator of simulate_batch, the backend one of
+        its backends that can run this arm (checked here, before a store exists)."""
+        from ..batch.backends import BACKENDS
+        from ..batch.integrators import INTEGRATORS
+
+        if self.method not in INTEGRATORS:
+            raise ParameterError(f"method {self.method!r} is not a fixed-step method of simulate_batch; expected "
+                                 f"one of {', '.join(INTEGRATORS)}", name="method", value=self.method)
+        if self.backend not in BACKENDS:
+            raise ParameterError(f"backend {self.backend!r} is not a simulate_batch backend; expected one of "
+                                 f"{', '.join(BACKENDS)}", name="backend", value=self.backend)
+        if self.backend in ("closed-form", "compiled") and "parameters" not in self.arm:
+            raise ParameterError(f"backend {self.backend!r} runs only the planar two-link arm (SOURCE "
+                                 "'paper[:READING]'); use 'pinocchio' or 'auto' for a URDF arm",
+                                 name="backend", value=self.backend)
 
     # ------------------------------------------------------------------ identity
     def description(self) -> dict[str, Any]:
@@ -345,4 +371,5 @@ def grid_study(arm: Arm, axes: Sequence[str], **kwargs: Any) -> Study:
     """Shorthand: a :class:`Study` over the grid of ``axes`` (``"q1=-3.14:3.14:512"`` ...)."""
     from .grid import parse_axis
 
-    return Study.create(arm, Grid(tuple(parse_axis(a) for a in axes)), **kwargs)
+    limit = kwargs.get("max_points", MAX_POINTS)
+    return Study.create(arm, Grid(tuple(parse_axis(a, max_points=limit) for a in axes)), **kwargs)
