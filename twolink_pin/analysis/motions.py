@@ -10,10 +10,17 @@ for a set of poses held at rest).  Makers:
 - :func:`from_trajectory`: a recorded :class:`~twolink_pin.trajectory.Trajectory`;
 - :func:`poses` and :func:`pose_grid`: poses to hold (``v = a = 0``), e.g. for gravity
   balancing.
+
+Every maker checks the sample count before allocating: at most ``max_samples``
+(default :data:`MAX_SAMPLES`, 10^6: about 20 s of torque analysis on one core, 100 MB of
+samples for two joints; pass ``max_samples=`` to raise it), and a grid's count is the
+product of its axes' counts, computed exactly.  The peak velocity and acceleration a
+duration implies must be finite, so a duration of 1e-300 s is refused naming it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -120,35 +127,68 @@ def _per_joint(x: ArrayLike, name: str, nv: int) -> FloatArray:
     return _vec(arr, name, nv)
 
 
-def _samples(samples: int) -> int:
-    return integer(samples, "samples", minimum=2)
+#: Default largest number of samples (or poses) of a motion.
+MAX_SAMPLES = 1_000_000
 
 
-def quintic(q_start: ArrayLike, q_end: ArrayLike, duration: float, samples: int = 201) -> Motion:
+def _samples(samples: int, max_samples: int = MAX_SAMPLES, what: str = "samples") -> int:
+    n = integer(samples, what, minimum=2 if what == "samples" else 1)
+    limit = integer(max_samples, "max_samples", minimum=1)
+    if n > limit:
+        raise StateError(f"{what} = {n} is over the limit of {limit} (max_samples= or --max-samples raises it)",
+                         name=what, expected=f"at most {limit}", value=n)
+    return n
+
+
+def _finite_rates(what: str, name: str, value: float, peak_v: float, peak_a: float) -> None:
+    """Refuse a motion whose peak velocity [rad/s] or acceleration [rad/s^2] is not finite,
+    naming the argument ``name`` (= ``value``) that made it so."""
+    if not (np.isfinite(peak_v) and np.isfinite(peak_a)):
+        raise StateError(f"{name} = {value!r} makes the {what}'s peak velocity or acceleration overflow "
+                         f"({peak_v:.3g} rad/s, {peak_a:.3g} rad/s^2)", name=name, value=value)
+
+
+def quintic(q_start: ArrayLike, q_end: ArrayLike, duration: float, samples: int = 201, *,
+            max_samples: int = MAX_SAMPLES) -> Motion:
     """Rest-to-rest quintic move from ``q_start`` to ``q_end`` [rad] in ``duration`` [s].
 
-    Zero velocity and acceleration at both ends; peak speed ``1.875 |dq| / T``.
+    Zero velocity and acceleration at both ends; peak speed ``1.875 |dq| / T``, peak
+    acceleration ``5.77 |dq| / T^2``.
+
+    Raises:
+        StateError: non-finite angles, a duration that is not > 0 or whose peak rates
+            overflow, or ``samples`` not in 2..``max_samples``.
     """
     qa = _vec(q_start, "q_start")
     qb = _vec(q_end, "q_end", qa.shape[0])
     duration = positive(duration, "duration", "s")
-    t = np.linspace(0.0, duration, _samples(samples))
+    n = _samples(samples, max_samples)
+    with np.errstate(over="ignore", invalid="ignore"):
+        move = float(np.max(np.abs(qb - qa))) if qa.size else 0.0
+        if not np.isfinite(move):
+            raise StateError(f"the quintic's move q_end - q_start overflows ({move})", name="q_end")
+        _finite_rates("quintic", "duration", duration, 1.875 * move / duration, 5.7735 * move / duration / duration)
+    t = np.linspace(0.0, duration, n)
     s = (t / duration)[:, np.newaxis]
     d = (qb - qa)[np.newaxis, :]
     q = qa + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
     v = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
-    a = d * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
+    a = d * (60 * s - 180 * s**2 + 120 * s**3) / duration / duration  # not duration**2: a float's ** raises
     desc = (f"quintic from ({', '.join(f'{x:.4g}' for x in qa)}) to ({', '.join(f'{x:.4g}' for x in qb)}) rad "
             f"in {duration:g} s")
     return Motion(t=t, q=q, v=v, a=a, weights=trapezoid_weights(t), kind="quintic", description=desc)
 
 
 def sinusoid(centre: ArrayLike, amplitude: ArrayLike, frequency_hz: ArrayLike, duration: float,
-             phase: ArrayLike = 0.0, samples: int | None = None) -> Motion:
+             phase: ArrayLike = 0.0, samples: int | None = None, *, max_samples: int = MAX_SAMPLES) -> Motion:
     """``q(t) = centre + amplitude sin(2 pi f t + phase)`` per joint, for ``duration`` [s].
 
     ``centre``, ``amplitude`` [rad], ``frequency_hz`` [Hz] and ``phase`` [rad] broadcast
     to ``(nv,)``. Default ``samples``: 50 per period of the fastest joint, >= 201.
+
+    Raises:
+        StateError: non-finite inputs, a negative frequency, peak rates that overflow, or
+            more than ``max_samples`` samples (given, or needed by the default).
     """
     c = _vec(centre, "centre")
     nv = c.shape[0]
@@ -158,9 +198,18 @@ def sinusoid(centre: ArrayLike, amplitude: ArrayLike, frequency_hz: ArrayLike, d
     if np.any(f < 0):
         raise StateError(f"frequency_hz must be >= 0 Hz, got {f.tolist()}", name="frequency_hz", value=f.tolist())
     duration = positive(duration, "duration", "s")
-    if samples is None:
-        samples = max(201, int(np.ceil(50 * float(np.max(f)) * duration)) + 1)
-    t = np.linspace(0.0, duration, _samples(samples))
+    with np.errstate(over="ignore", invalid="ignore"):
+        w_max = 2 * np.pi * float(np.max(f))
+        a_max = float(np.max(np.abs(amp)))
+        _finite_rates("sinusoid", "frequency_hz", float(np.max(f)), a_max * w_max, a_max * w_max * w_max)
+        if samples is None:
+            needed = 50.0 * float(np.max(f)) * duration
+            if not needed < integer(max_samples, "max_samples", minimum=1):
+                raise StateError(f"a sinusoid of {float(np.max(f)):g} Hz for {duration:g} s needs {needed:.3g} "
+                                 f"samples (50 a period), over the limit of {max_samples} (max_samples= or "
+                                 "--max-samples raises it)", name="samples", value=needed)
+            samples = max(201, int(np.ceil(needed)) + 1)
+    t = np.linspace(0.0, duration, _samples(samples, max_samples))
     w = 2 * np.pi * f
     arg = w[np.newaxis, :] * t[:, np.newaxis] + ph
     q = c + amp * np.sin(arg)
@@ -184,8 +233,9 @@ def from_trajectory(trajectory: Trajectory) -> Motion:
                   f"{t[-1] - t[0]:g} s")
 
 
-def poses(q: ArrayLike | Sequence[ArrayLike], description: str | None = None) -> Motion:
-    """Poses [rad] to hold at rest, ``(N, nv)``, equally weighted."""
+def poses(q: ArrayLike | Sequence[ArrayLike], description: str | None = None, *,
+          max_samples: int = MAX_SAMPLES) -> Motion:
+    """Poses [rad] to hold at rest, ``(N, nv)``, equally weighted (at most ``max_samples``)."""
     try:
         arr = np.asarray(q, dtype=float)
     except (TypeError, ValueError) as err:
@@ -194,25 +244,35 @@ def poses(q: ArrayLike | Sequence[ArrayLike], description: str | None = None) ->
         arr = arr[np.newaxis, :]
     if arr.ndim != 2 or arr.shape[0] < 1:
         raise StateError(f"poses must have shape (N, nv), got {arr.shape}", name="poses", value=arr.shape)
-    n = arr.shape[0]
+    n = _samples(arr.shape[0], max_samples, "poses")
     zeros = np.zeros_like(arr)
     return Motion(t=np.arange(n, dtype=float), q=arr, v=zeros, a=zeros, weights=np.full(n, 1.0 / n),
                   kind="poses", description=description or f"{n} poses held at rest")
 
 
-def pose_grid(bounds: ArrayLike, counts: int | Sequence[int]) -> Motion:
-    """A grid of poses to hold: ``bounds`` ``(nv, 2)`` [rad], ``counts`` points per joint."""
+def pose_grid(bounds: ArrayLike, counts: int | Sequence[int], *, max_samples: int = MAX_SAMPLES) -> Motion:
+    """A grid of poses to hold: ``bounds`` ``(nv, 2)`` [rad], ``counts`` points per joint.
+
+    Raises:
+        StateError: bad bounds or counts, or more than ``max_samples`` poses in all (the
+            product of the counts, checked before anything is allocated).
+    """
     box = np.asarray(bounds, dtype=float)
     if box.ndim != 2 or box.shape[1] != 2:
         raise StateError(f"pose grid bounds must have shape (nv, 2), got {box.shape}", name="bounds")
     if not np.all(np.isfinite(box)):
         raise StateError("pose grid bounds must be finite", name="bounds")
     if isinstance(counts, (str, bytes)) or not isinstance(counts, Iterable):
-        n = [int(counts)] * box.shape[0]  # one count for every joint
+        n = [integer(counts, "counts", minimum=1)] * box.shape[0]  # one count for every joint
     else:
-        n = [int(c) for c in counts]
+        n = [integer(c, "counts", minimum=1) for c in counts]
     if len(n) != box.shape[0] or any(c < 1 for c in n):
         raise StateError(f"pose grid counts must be >= 1, one per joint, got {counts!r}", name="counts")
+    total = math.prod(n)  # exact: Python integers
+    limit = integer(max_samples, "max_samples", minimum=1)
+    if total > limit:
+        raise StateError(f"the pose grid {' x '.join(map(str, n))} has {total} poses, over the limit of {limit} "
+                         "(max_samples= or --max-samples raises it)", name="counts", value=total)
     for i, (lo, hi) in enumerate(box):
         if lo > hi or (lo == hi and n[i] > 1):
             raise StateError(f"pose grid range for joint {i + 1} is empty: [{lo:g}, {hi:g}] rad", name="bounds",
@@ -220,4 +280,4 @@ def pose_grid(bounds: ArrayLike, counts: int | Sequence[int]) -> Motion:
     axes = [np.linspace(lo, hi, c) for (lo, hi), c in zip(box, n)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, box.shape[0])
     desc = "grid of " + " x ".join(f"{c} in [{lo:.4g}, {hi:.4g}]" for (lo, hi), c in zip(box, n)) + " rad, at rest"
-    return poses(grid, desc)
+    return poses(grid, desc, max_samples=limit)

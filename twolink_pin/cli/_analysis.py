@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._atomic import write_text
+from .._atomic import check_output_name, write_text
 from ..arm import Arm
 from ..checks import json_compatible
 from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
@@ -73,9 +73,23 @@ def intervals(text: str, what: str, nv: int) -> list[tuple[float, float]]:
     return out
 
 
-def parse_motion(spec: str, arm: Arm, samples: int | None = None) -> Motion:
-    """A :class:`~twolink_pin.analysis.motions.Motion` from a ``--motion`` spec (see :data:`MOTION_HELP`)."""
+def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--motion SPEC``, ``--samples N`` and ``--max-samples N``."""
+    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
+    parser.add_argument("--samples", type=int, default=None, metavar="N",
+                        help="samples of a quintic or sine motion (default 401 / 50 per period)")
+    parser.add_argument("--max-samples", type=int, default=None, metavar="N",
+                        help="refuse a motion of more samples or poses than N (default 1000000: about 20 s "
+                             "of analysis)")
+
+
+def parse_motion(spec: str, arm: Arm, samples: int | None = None, *, max_samples: int | None = None) -> Motion:
+    """A :class:`~twolink_pin.analysis.motions.Motion` from a ``--motion`` spec (see :data:`MOTION_HELP`);
+    at most ``max_samples`` samples or poses (default
+    :data:`~twolink_pin.analysis.motions.MAX_SAMPLES`), checked before anything is allocated."""
     from ..analysis import motions
+
+    limit = motions.MAX_SAMPLES if max_samples is None else max_samples
 
     kind, _, rest = spec.partition(":")
     nv = arm.nv
@@ -84,7 +98,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None) -> Motion:
         if len(fields) != 3:
             raise ParameterError(f"--motion {spec!r}: expected quintic:FROM:TO:DURATION", name="--motion", value=spec)
         return motions.quintic(vector(fields[0], "--motion FROM", nv), vector(fields[1], "--motion TO", nv),
-                               number(fields[2], "--motion DURATION"), samples=samples or 401)
+                               number(fields[2], "--motion DURATION"), samples=samples or 401, max_samples=limit)
     if kind in ("sine", "sinusoid"):
         fields = rest.split(":")
         if len(fields) != 4:
@@ -92,7 +106,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None) -> Motion:
                                  name="--motion", value=spec)
         return motions.sinusoid(vector(fields[0], "--motion CENTRE", nv), vector(fields[1], "--motion AMPLITUDE", nv),
                                 vector(fields[2], "--motion FREQ_HZ", nv), number(fields[3], "--motion DURATION"),
-                                samples=samples)
+                                samples=samples, max_samples=limit)
     if kind == "poses":
         items = [p for p in rest.split(",") if p.strip()]
         box, counts = [], []
@@ -112,7 +126,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None) -> Motion:
         if len(box) != nv:
             raise StateError(f"--motion {spec!r}: the motion has {len(box)} joint(s) but the arm {arm.source} has "
                              f"{nv} ({', '.join(arm.joint_names)})", name="--motion", value=spec)
-        return motions.pose_grid(box, counts)
+        return motions.pose_grid(box, counts, max_samples=limit)
     if kind in ("file", "run"):
         from ..trajectory import Trajectory
 
@@ -134,6 +148,22 @@ def load(args: argparse.Namespace) -> Arm:
     return load_arm(resolve_source(args.source), **arm_overrides(args))
 
 
+def check_output_folders(*paths: str | os.PathLike | None) -> None:
+    """Refuse, before any work, an output (``--json``, ``--plot``) whose folder does not
+    exist or whose name no file can have; ``None`` (not asked for) is skipped.
+
+    Raises:
+        OutputPathError: naming the path.
+    """
+    for given in paths:
+        if given is None:
+            continue
+        path = check_output_name(given)
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+
+
 def write_json(path: str | os.PathLike, data: dict) -> Path:
     """Write ``data`` as JSON through a temporary file and a rename.
 
@@ -141,10 +171,7 @@ def write_json(path: str | os.PathLike, data: dict) -> Path:
         OutputPathError: the folder of ``path`` does not exist (it is not created: a
             mistyped folder should not appear), or the name is not one a file can have.
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+    check_output_folders(path)
     return write_text(path, json.dumps(json_compatible(data), indent=2, allow_nan=False) + "\n")
 
 

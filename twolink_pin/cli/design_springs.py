@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 
 from ._analysis import (
-    MOTION_HELP,
     add_common,
+    add_motion_arguments,
     arm_header,
+    check_output_folders,
     intervals,
     load,
     parse_motion,
@@ -30,8 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     add_common(parser)
-    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
-    parser.add_argument("--samples", type=int, default=None, metavar="N", help="samples of a quintic or sine motion")
+    add_motion_arguments(parser)
     parser.add_argument("--k-bounds", default="0:", metavar="LO:HI[,LO:HI...]",
                         help="stiffness bounds [N m/rad], one per joint or one for all; empty HI = unbounded "
                              "(default 0:)")
@@ -45,8 +45,9 @@ def run(args: argparse.Namespace) -> int:
     """Print the optimal springs and the torques they save (--plot, --json also write them); exit status 0."""
     from ..analysis import design_springs
 
+    check_output_folders(args.json, args.plot)
     arm = load(args)
-    motion = parse_motion(args.motion, arm, args.samples)
+    motion = parse_motion(args.motion, arm, args.samples, max_samples=args.max_samples)
     design = design_springs(arm, motion, stiffness_bounds=intervals(args.k_bounds, "--k-bounds", arm.nv),
                             rest_angle_bounds=intervals(args.q0_bounds, "--q0-bounds", arm.nv))
     lines = arm_header(arm)

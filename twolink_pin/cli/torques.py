@@ -8,9 +8,10 @@ from typing import TYPE_CHECKING
 
 from ..arm import Arm
 from ._analysis import (
-    MOTION_HELP,
     add_common,
+    add_motion_arguments,
     arm_header,
+    check_output_folders,
     load,
     parse_motion,
     report_warnings,
@@ -33,9 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     add_common(parser)
-    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
-    parser.add_argument("--samples", type=int, default=None, metavar="N",
-                        help="samples of a quintic or sine motion (default 401 / 50 per period)")
+    add_motion_arguments(parser)
     parser.set_defaults(handler=run)
 
 
@@ -58,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
     """Print the motor torque statistics with and without springs (--plot, --json also write them); exit status 0."""
     from ..analysis import compare_torques
 
+    check_output_folders(args.json, args.plot)
     arm = load(args)
-    motion = parse_motion(args.motion, arm, args.samples)
+    motion = parse_motion(args.motion, arm, args.samples, max_samples=args.max_samples)
     comp = compare_torques(arm, motion)
     lines = arm_header(arm)
     lines.append(f"motion   {motion.description} ({len(motion)} samples)")
