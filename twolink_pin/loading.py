@@ -222,8 +222,16 @@ def load_arm(
             out with a :class:`~twolink_pin.errors.URDFWarning`.
 
     Raises:
-        URDFError: the URDF is missing, unsafe, malformed or unsupported.
+        URDFError: the URDF is missing, unsafe, malformed or unsupported; says a thing
+            twice (two spring blocks for a joint, two ``<limit>``); or describes what
+            cannot exist (lower limit above upper, a non-finite origin, a moved body whose
+            inertia breaks the triangle inequality, masses that overflow).
         ParameterError: an override is invalid, or the arm's mass matrix is singular.
+
+    Warns:
+        URDFWarning: what is read but not honoured: joint friction, ``<mimic>`` (the joint
+            moves on its own), a link's own impossible inertia inside a physical body, a
+            mesh outside the package folders (that visual is left out).
     """
     g = None if gravity is None else resolve_gravity(gravity)
     if isinstance(source, TwoLinkParameters):
