@@ -5,10 +5,11 @@ rad/s, seeded), of the two-link arm (through Pinocchio, backend ``"pinocchio"``)
 ur5, both with springs and damping on every joint (:func:`.arms.bench_arm`).  The error
 of a run is the largest absolute error over the batch of the final state (q [rad] and
 v [rad/s]) against that engine's own converged solution of its own model: ours is
-``simulate_batch(method="dop853")`` at rtol = atol = 1e-13, MuJoCo's is its RK4 at a
-step 8x finer than its finest timed one (MuJoCo's MJCF differs from the URDF where an
-inertia is not physically realisable, so each engine is held to its own model; where
-the models agree, the two references are compared and the difference reported).
+``simulate_batch(method="dop853")`` at rtol = atol = 1e-13, MuJoCo's the Richardson
+extrapolation of its two finest timed RK4 runs, ``x(h/2) + (x(h/2) - x(h)) / 15``
+(MuJoCo's MJCF differs from the URDF where an inertia is not physically realisable, so
+each engine is held to its own model; the difference of the two references is
+reported: it is tiny where the models agree).
 
 Our side: ``simulate_batch(method="dop853", backend="pinocchio")`` over tolerances;
 MuJoCo's: ``mujoco.rollout`` with RK4 over steps; both on all cores.  The target
@@ -17,6 +18,7 @@ compares the fastest run of each with error <= 1e-8.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from typing import Any
 
@@ -61,21 +63,22 @@ def run_arm(name: str, *, quick: bool) -> dict[str, Any]:
     b = 200 if quick else 2000
     threads = default_threads()
     q0, v0 = _starts(b, arm.nv)
-    tols = (1e-8, 1e-9, 1e-10) if quick else (1e-7, 1e-8, 1e-9, 1e-10, 1e-11)
-    dts = (4e-3, 2e-3, 1e-3) if quick else (1e-2, 5e-3, 4e-3, 2.5e-3, 2e-3, 1e-3, 5e-4)
+    tols = (1e-9, 1e-10, 3e-11) if quick else (1e-8, 1e-9, 1e-10, 3e-11, 1e-11)
+    dts = (2e-3, 1e-3, 5e-4, 2.5e-4) if quick else (5e-3, 4e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
     repeats = 1 if quick else 3
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ours_ref, _ = _ours(arm, q0, v0, 1e-13, threads)
-    theirs_ref = _theirs(arm, q0, v0, min(dts) / 8, threads)
+    coarse, fine = _theirs(arm, q0, v0, dts[-1] * 2, threads), _theirs(arm, q0, v0, dts[-1], threads)
+    theirs_ref = fine + (fine - coarse) / 15.0  # RK4: error ~ h^4
     runs: list[dict[str, Any]] = []
     for tol in tols:
-        seconds, (final, result) = wall(lambda tol=tol: _ours(arm, q0, v0, tol, threads), repeats=repeats)
+        seconds, (final, result) = wall(functools.partial(_ours, arm, q0, v0, tol, threads), repeats=repeats)
         runs.append({"engine": "twolink simulate_batch", "method": "dop853 (pinocchio)", "setting": f"rtol={tol:g}",
                      "error": float(np.max(np.abs(final - ours_ref))), "seconds": seconds,
                      "mean_nfev": float(np.mean(result.nfev))})
     for dt in dts:
-        seconds, final = wall(lambda dt=dt: _theirs(arm, q0, v0, dt, threads), repeats=repeats)
+        seconds, final = wall(functools.partial(_theirs, arm, q0, v0, dt, threads), repeats=repeats)
         runs.append({"engine": "mujoco rollout", "method": "RK4", "setting": f"dt={dt:g}",
                      "error": float(np.max(np.abs(final - theirs_ref))), "seconds": seconds,
                      "mean_nfev": 4.0 * round(T_FINAL / dt)})

@@ -113,7 +113,7 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     mem = sections.get("memory")
     peak = None if mem is None or "error" in mem else mem.get("peak_rss_mib")
     entry = _target("memory: 10^6 two-link motions, 2 samples, peak RSS", 400.0, peak, at_most=True, unit=" MiB")
-    if entry["met"] is False:
+    if entry["met"] is False and mem is not None:
         entry["why"] = _why_short(entry, f"After the imports alone the process holds {mem['baseline_rss_mib']:.0f} MiB "
                                          "(NumPy, SciPy, Pinocchio, numba's LLVM); the inputs and outputs add "
                                          f"{mem['inputs_and_outputs_mib']:.0f} MiB.")

@@ -187,7 +187,7 @@ def test_quick_bench_reports_targets_as_ratios_and_memory(quick_run):
     assert fm["maps_agree"], fm
     for arm in results["sections"]["batch_work_precision"]["arms"]:
         errors = {r["setting"]: r["error"] for r in arm["runs"] if r["engine"] == "mujoco rollout"}
-        assert errors["dt=0.001"] < errors["dt=0.004"]  # RK4 converges as its step shrinks
+        assert errors["dt=0.0005"] < errors["dt=0.002"]  # RK4 converges as its step shrinks
 
 
 def _sections(**over):  # noqa: ANN003, ANN202
