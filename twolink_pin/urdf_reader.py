@@ -237,7 +237,8 @@ def _check_inertial(source: str, link: ET.Element) -> None:
     moments = triangle_violation(tensor)
     if moments is not None:
         _warn(f"{source}: {where} inertia violates the triangle inequality: principal moments {listed} kg m^2, "
-              f"and {moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g} (no rigid body has such an inertia)")
+              f"and {moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g}: no rigid body has such an inertia "
+              "(accepted while the body a joint moves, this link merged into it, is physical)")
 
 
 def _spring_value(source: str, block: ET.Element, tag: str, where: str) -> float | None:
