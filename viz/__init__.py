@@ -2,7 +2,9 @@
 
 :func:`export_html` writes one self-contained offline page (the 3D view with its
 animation controls and the angle, velocity and energy plots beside it); :func:`play`
-streams a motion to a meshcat server in real time.
+streams a motion to a meshcat server in real time.  In a Jupyter notebook,
+:func:`show` displays a run's offline page inline, and :meth:`LiveViewer.jupyter_cell`
+the live viewer (module :mod:`twolink_pin.viz.notebook`).
 """
 
 from twolink_pin.errors import (
@@ -15,6 +17,7 @@ from twolink_pin.errors import (
 
 from .html import export_html
 from .live import LiveViewer, play
+from .notebook import live_cell, show
 
 __all__ = [
     "BrowserTimeoutError",
@@ -24,5 +27,7 @@ __all__ = [
     "VizError",
     "VizWarning",
     "export_html",
+    "live_cell",
     "play",
+    "show",
 ]

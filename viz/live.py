@@ -53,6 +53,7 @@ from twolink_pin.errors import BrowserTimeoutError, ViewerServerError, VizError
 from twolink_pin.trajectory import Trajectory
 
 if TYPE_CHECKING:
+    import IPython.display
     from typing_extensions import Self  # typing.Self from Python 3.11
 
 from .animation import (
@@ -339,6 +340,13 @@ class LiveViewer:
     def closed(self) -> bool:
         """Whether :meth:`close` was called (no request can be sent)."""
         return self._socket is None
+
+    def jupyter_cell(self, height: int = 520) -> IPython.display.HTML:
+        """The viewer's page in a notebook cell (as meshcat's ``Visualizer.jupyter_cell``):
+        what is played to this viewer shows there.  See :func:`twolink_pin.viz.notebook.live_cell`."""
+        from .notebook import live_cell
+
+        return live_cell(self, height=height)
 
     def close(self) -> None:
         """Close the connection; stop the embedded server if this object started it."""
