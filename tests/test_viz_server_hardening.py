@@ -222,9 +222,12 @@ def test_ports_timeouts_and_urls_are_checked_before_anything_starts():
             check_timeout(bad)
     assert check_timeout(None, none_ok=True) is None and check_timeout(np.float32(2.5)) == 2.5
     for bad in ("tcp://127.0.0.1:99999", "tcp://127.0.0.1:0", "tcp://127.0.0.1", "tcp://127.0.0.1:*",
-                "tcp://127.0.0.1:６０００", "tcp://:6000", "udp://127.0.0.1:6000", "ipc://", 6000):
+                "tcp://127.0.0.1:６０００", "tcp://:6000", "tcp://*:6000", "udp://127.0.0.1:6000", "ipc://", 6000):
         with pytest.raises(ViewerServerError, match="bad ZMQ URL"):
             check_zmq_url(bad)
+    for bad in ("tcp://a b:6000", "tcp://%:6000", "ipc://" + "x" * 300):  # passes the check, not ZMQ's
+        with pytest.raises(ViewerServerError, match="cannot connect to the meshcat server at"):
+            LiveViewer(bad, timeout=0.5)
     for good in ("tcp://127.0.0.1:6000", "tcp://[::1]:6000", "tcp://localhost:65535", "ipc:///tmp/meshcat"):
         assert check_zmq_url(good) == good
 

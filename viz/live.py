@@ -117,6 +117,9 @@ def check_zmq_url(url: object) -> str:
     match = _ZMQ_TCP.fullmatch(url) if isinstance(url, str) else None
     if match is None or not isinstance(url, str):
         raise ViewerServerError(f"bad ZMQ URL {url!r}; expected tcp://HOST:PORT", url=str(url))
+    if match["host"] == "*":
+        raise ViewerServerError(f"bad ZMQ URL {url!r}: '*' is an address to bind, not a host to connect to",
+                                url=url)
     port = match["port"]
     if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
         raise ViewerServerError(f"bad ZMQ URL {url!r}: the port must be an integer from 1 to 65535", url=url)
@@ -264,7 +267,15 @@ class LiveViewer:
             self._socket.close(linger=0)
         self._socket = self._context.socket(zmq.REQ)
         self._socket.setsockopt(zmq.LINGER, 0)
-        self._socket.connect(self.zmq_url)
+        if self.zmq_url.startswith("tcp://["):
+            self._socket.setsockopt(zmq.IPV6, 1)
+        try:
+            self._socket.connect(self.zmq_url)
+        except zmq.ZMQError as err:
+            self._socket.close(linger=0)
+            self._socket = None
+            raise ViewerServerError(f"cannot connect to the meshcat server at {self.zmq_url}: {err}",
+                                    url=self.zmq_url) from err
 
     def request(self, *frames: bytes, timeout: float | None = None) -> bytes:
         """Send one multipart request and return the reply; a silent server raises
