@@ -6,8 +6,8 @@ local z axis -> ``link1`` -> ``joint2`` at (l1, 0, 0) -> ``link2`` -> fixed ``ti
 at (l2, 0, 0) -> ``tip``.  Both moving joints are ``continuous``: a torsion spring winds
 up, so the angles are never bounded or wrapped.
 
-yourdfpy writes the links and joints; it drops ``<gazebo>`` elements, so the spring tags
-(``springStiffness``, ``springReference``) are added here after it.
+Written with ElementTree, the spring tags (``springStiffness``, ``springReference``) as
+``<gazebo>`` elements (SPEC.md section 5); every number as its shortest round-trip decimal.
 """
 
 from __future__ import annotations
@@ -15,9 +15,6 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-
-import numpy as np
-import yourdfpy
 
 from .errors import ParameterError
 from .parameters import Spring, TwoLinkParameters
@@ -27,12 +24,6 @@ LINK_COLOURS = ((0.15, 0.39, 0.78, 1.0), (0.90, 0.45, 0.10, 1.0))
 BAR_WIDTH = 0.05  # [m], the thickness of each drawn bar (visual only)
 MARKER_RADIUS = 0.06  # [m]
 MARKER_LENGTH = 0.08  # [m]
-
-
-def _translation(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, 3] = (x, y, z)
-    return out
 
 
 def _per_joint(name: str, values: Mapping | Sequence | None, n: int = 2) -> list:
@@ -52,25 +43,52 @@ def _per_joint(name: str, values: Mapping | Sequence | None, n: int = 2) -> list
     return values
 
 
-def _link(name: str, mass: float, com: float, inertia: float, length: float, colour: tuple) -> yourdfpy.Link:
-    material = yourdfpy.Material(name=f"{name}_colour", color=yourdfpy.Color(rgba=np.array(colour)))
-    bar = yourdfpy.Visual(
-        name=f"{name}_bar",
-        origin=_translation(length / 2.0),
-        geometry=yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([length, BAR_WIDTH, BAR_WIDTH]))),
-        material=material,
-    )
-    marker = yourdfpy.Visual(
-        name=f"{name}_joint_marker",
-        origin=_translation(),
-        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=MARKER_RADIUS, length=MARKER_LENGTH)),
-        material=yourdfpy.Material(name="joint_marker", color=yourdfpy.Color(rgba=np.array([0.2, 0.2, 0.2, 1.0]))),
-    )
+def _numbers(*values: float) -> str:
+    """Space-separated shortest round-trip decimals (``repr`` of each float)."""
+    return " ".join(repr(float(x)) for x in values)
+
+
+def _origin(parent: ET.Element, xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
+            rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+    ET.SubElement(parent, "origin", xyz=_numbers(*xyz), rpy=_numbers(*rpy))
+
+
+def _visual(link: ET.Element, name: str, shape: str, size: dict[str, str], xyz: tuple[float, float, float],
+            material: str, rgba: tuple[float, ...]) -> None:
+    """A ``<visual>``: its geometry, origin and coloured material, in that order."""
+    visual = ET.SubElement(link, "visual", name=name)
+    ET.SubElement(ET.SubElement(visual, "geometry"), shape, size)
+    _origin(visual, xyz)
+    ET.SubElement(ET.SubElement(visual, "material", name=material), "color", rgba=_numbers(*rgba))
+
+
+def _link(robot: ET.Element, name: str, mass: float, com: float, inertia: float, length: float,
+          colour: tuple[float, ...]) -> None:
+    link = ET.SubElement(robot, "link", name=name)
+    inertial = ET.SubElement(link, "inertial")
+    _origin(inertial, (com, 0.0, 0.0))
+    ET.SubElement(inertial, "mass", value=_numbers(mass))
     # Planar motion sees only izz; a slender bar along x has iyy = izz and ixx ~ 0.
-    inertial = yourdfpy.Inertial(
-        origin=_translation(com), mass=mass, inertia=np.diag([0.0, inertia, inertia])
-    )
-    return yourdfpy.Link(name=name, inertial=inertial, visuals=[bar, marker])
+    ET.SubElement(inertial, "inertia", ixx="0.0", ixy="0.0", ixz="0.0", iyy=_numbers(inertia), iyz="0.0",
+                  izz=_numbers(inertia))
+    _visual(link, f"{name}_bar", "box", {"size": _numbers(length, BAR_WIDTH, BAR_WIDTH)}, (length / 2.0, 0.0, 0.0),
+            f"{name}_colour", colour)
+    _visual(link, f"{name}_joint_marker", "cylinder",
+            {"radius": _numbers(MARKER_RADIUS), "length": _numbers(MARKER_LENGTH)}, (0.0, 0.0, 0.0),
+            "joint_marker", (0.2, 0.2, 0.2, 1.0))
+
+
+def _joint(robot: ET.Element, name: str, kind: str, parent: str, child: str, *,
+           xyz: tuple[float, float, float] = (0.0, 0.0, 0.0), rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
+           damping: float | None = None) -> None:
+    joint = ET.SubElement(robot, "joint", name=name, type=kind)
+    ET.SubElement(joint, "parent", link=parent)
+    ET.SubElement(joint, "child", link=child)
+    _origin(joint, xyz, rpy)
+    if kind == "continuous":
+        ET.SubElement(joint, "axis", xyz="0.0 0.0 1.0")
+    if damping is not None:
+        ET.SubElement(joint, "dynamics", damping=_numbers(damping))
 
 
 def twolink_urdf(
@@ -100,48 +118,22 @@ def twolink_urdf(
                 f"damping[{JOINT_NAMES[i]}] must be finite and >= 0 N m s/rad, got {d!r}", name="damping"
             )
 
-    base_visual = yourdfpy.Visual(
-        name="base_block",
-        origin=_translation(z=-0.05),
-        geometry=yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([0.2, 0.2, 0.1]))),
-        material=yourdfpy.Material(name="base_colour", color=yourdfpy.Color(rgba=np.array([0.5, 0.5, 0.5, 1.0]))),
-    )
-    tip_visual = yourdfpy.Visual(
-        name="tip_marker",
-        origin=_translation(),
-        geometry=yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=0.04)),
-        material=yourdfpy.Material(name="tip_colour", color=yourdfpy.Color(rgba=np.array([0.8, 0.1, 0.1, 1.0]))),
-    )
-    links = [
-        yourdfpy.Link(name="base_link", visuals=[base_visual]),
-        yourdfpy.Link(name="shoulder"),
-        _link("link1", params.m1, params.lc1, params.I1, params.l1, LINK_COLOURS[0]),
-        _link("link2", params.m2, params.lc2, params.I2, params.l2, LINK_COLOURS[1]),
-        yourdfpy.Link(name="tip", visuals=[tip_visual]),
-    ]
-    mount = np.eye(4)
-    mount[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # rpy = (pi/2, 0, 0)
-    z_axis = np.array([0.0, 0.0, 1.0])
-
-    def dynamics(i: int) -> yourdfpy.Dynamics | None:
+    root = ET.Element("robot", name=name)
+    base = ET.SubElement(root, "link", name="base_link")
+    _visual(base, "base_block", "box", {"size": _numbers(0.2, 0.2, 0.1)}, (0.0, 0.0, -0.05), "base_colour",
+            (0.5, 0.5, 0.5, 1.0))
+    ET.SubElement(root, "link", name="shoulder")
+    _link(root, "link1", params.m1, params.lc1, params.I1, params.l1, LINK_COLOURS[0])
+    _link(root, "link2", params.m2, params.lc2, params.I2, params.l2, LINK_COLOURS[1])
+    tip = ET.SubElement(root, "link", name="tip")
+    _visual(tip, "tip_marker", "sphere", {"radius": _numbers(0.04)}, (0.0, 0.0, 0.0), "tip_colour",
+            (0.8, 0.1, 0.1, 1.0))
+    _joint(root, "mount", "fixed", "base_link", "shoulder", rpy=(math.pi / 2.0, 0.0, 0.0))
+    for i, (parent, child) in enumerate((("shoulder", "link1"), ("link1", "link2"))):
         d = damping_list[i]
-        return None if d is None else yourdfpy.Dynamics(damping=float(d))
-
-    joints = [
-        yourdfpy.Joint(name="mount", type="fixed", parent="base_link", child="shoulder", origin=mount),
-        yourdfpy.Joint(
-            name="joint1", type="continuous", parent="shoulder", child="link1",
-            origin=np.eye(4), axis=z_axis, dynamics=dynamics(0),
-        ),
-        yourdfpy.Joint(
-            name="joint2", type="continuous", parent="link1", child="link2",
-            origin=_translation(params.l1), axis=z_axis, dynamics=dynamics(1),
-        ),
-        yourdfpy.Joint(name="tip_joint", type="fixed", parent="link2", child="tip", origin=_translation(params.l2)),
-    ]
-    robot = yourdfpy.Robot(name=name, links=links, joints=joints)
-    urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
-    root = ET.fromstring(urdf.write_xml_string())
+        _joint(root, JOINT_NAMES[i], "continuous", parent, child, xyz=(params.l1 if i else 0.0, 0.0, 0.0),
+               damping=None if d is None else float(d))
+    _joint(root, "tip_joint", "fixed", "link2", "tip", xyz=(params.l2, 0.0, 0.0))
     for joint_name, spring in zip(JOINT_NAMES, spring_list):
         if spring is None:
             continue
@@ -154,7 +146,7 @@ def twolink_urdf(
 
 
 def _clean_zero_signs(root: ET.Element) -> None:
-    """Replace yourdfpy's ``-0.0`` by ``0.0`` so the committed files read cleanly."""
+    """Replace ``-0.0`` by ``0.0`` so the written files read cleanly."""
     for element in root.iter():
         for key, value in element.attrib.items():
             parts = value.split()
