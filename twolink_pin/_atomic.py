@@ -25,6 +25,7 @@ import errno
 import os
 import re
 import secrets
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -103,11 +104,14 @@ def check_output_name(path: str | os.PathLike) -> Path:
     return out
 
 
-def _prefix(name: str) -> str:
+def temporary_prefix(name: str) -> str:
+    """The start of the name of every temporary of target ``name``: ``.NAME.twolink-partial.``
+    (then the writer's PID, a random part and ``.tmp``)."""
     return f".{name[:_NAME_KEPT]}.{_MARK}."
 
 
-_TAIL = re.compile(r"^(\d+)\.[0-9a-f]+\.tmp$")
+_prefix = temporary_prefix
+_TAIL = re.compile(r"^(\d+)\.[0-9a-z_]+\.tmp$")
 
 
 def _alive(pid: int) -> bool:
@@ -123,9 +127,10 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def stale_temporaries(path: str | os.PathLike) -> list[Path]:
+def stale_temporaries(path: str | os.PathLike, *, folders: bool = False) -> list[Path]:
     """The temporaries of target ``path`` left by processes that are gone (regular
-    files only, never a symlink; a temporary of a live process is not stale)."""
+    files only, or with ``folders`` folders only; never a symlink; a temporary of a live
+    process is not stale)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     prefix = _prefix(path.name)
@@ -141,17 +146,21 @@ def stale_temporaries(path: str | os.PathLike) -> list[Path]:
         if match is None or _alive(int(match.group(1))):
             continue
         with contextlib.suppress(OSError):
-            if entry.is_file(follow_symlinks=False):
+            if entry.is_dir(follow_symlinks=False) if folders else entry.is_file(follow_symlinks=False):
                 found.append(folder / entry.name)
     return found
 
 
-def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
-    """Remove :func:`stale_temporaries` of ``path``; returns those removed."""
+def remove_stale_temporaries(path: str | os.PathLike, *, folders: bool = False) -> list[Path]:
+    """Remove :func:`stale_temporaries` of ``path`` (files, or with ``folders`` the
+    temporary folders a store is built in); returns those removed."""
     removed = []
-    for tmp in stale_temporaries(path):
+    for tmp in stale_temporaries(path, folders=folders):
         with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+            if folders:
+                shutil.rmtree(tmp)
+            else:
+                os.unlink(tmp)
             removed.append(tmp)
     return removed
 

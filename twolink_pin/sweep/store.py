@@ -25,8 +25,10 @@ changed by one byte with a :class:`~twolink_pin.errors.StoreError` naming the ch
 chunk whose every value is NaN cannot be told from a deleted one, and need not be: Zarr
 reads a missing chunk as NaN, the same values.)  A store made before digests existed
 has no ``_digest`` array and is read unchecked.  The empty store
-is built in a temporary folder beside the target and moved into place with one
-``os.replace``, so a half-made store never exists under the given name.
+is built in a temporary folder beside the target (``.NAME.twolink-partial.PID.*.tmp``)
+and moved into place with one ``os.replace``, so a half-made store never exists under
+the given name; such folders left by a process that is gone are removed by the next
+creation.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import umask
+from .._atomic import remove_stale_temporaries, temporary_prefix, umask
 from ..errors import DependencyError, StoreError, TwoLinkError
 from .grid import Region, region_shape
 from .quantities import stored_arrays
@@ -150,7 +152,9 @@ class SweepStore:
         parent = path.resolve().parent
         if not parent.is_dir():
             raise StoreError(f"{label}: folder {parent} does not exist", path=label)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
+        remove_stale_temporaries(path, folders=True)  # left by a creation that was killed
+        tmp = Path(tempfile.mkdtemp(prefix=f"{temporary_prefix(path.name)}{os.getpid()}.", suffix=".tmp",
+                                    dir=parent))
         try:
             os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a store is an ordinary folder
             _initialise(tmp, study)

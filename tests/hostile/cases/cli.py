@@ -111,6 +111,10 @@ def _api_sine_samples(tmp: Path):  # noqa: ANN202
     return lambda: _motions().sinusoid([0, 0], 1.0, 1e6, 100.0)
 
 
-@case("cli/api-max-samples-keyword-raises-the-limit", 20, Accepted(lambda m: None if len(m) == 1_500_000 else 1 / 0))
+def _one_and_a_half_million(motion: Any) -> None:
+    assert len(motion) == 1_500_000, len(motion)
+
+
+@case("cli/api-max-samples-keyword-raises-the-limit", 20, Accepted(_one_and_a_half_million))
 def _api_raise(tmp: Path):  # noqa: ANN202
     return lambda: _motions().pose_grid([[0.0, 1.0]], 1_500_000, max_samples=2_000_000)

@@ -532,3 +532,28 @@ def _cli_long(tmp: Path):  # noqa: ANN202
 def _cli_json_missing(tmp: Path):  # noqa: ANN202
     return CliCall(("torques", "paper:slender-rod", "--motion", "quintic:0,0:1,0:1", "--json", "nowhere/t.json"),
                    ("nowhere",))
+
+
+def _only_the_store(left: list[str]) -> None:
+    assert left == ["s.zarr"], left
+
+
+@case("files/sweep-store-creation-removes-a-dead-writers-folder", 15, Accepted(_only_the_store))
+def _stale_store(tmp: Path):  # noqa: ANN202
+    import shutil
+
+    from tests.hostile.cases.sweeps import _study
+    from twolink_pin.sweep import SweepStore
+
+    stale = tmp / f".s.zarr.twolink-partial.{_dead_pid()}.k3j_9x2a.tmp"
+    stale.mkdir()
+    (stale / "zarr.json").write_text("{}")
+    study = _study()
+
+    def action() -> list[str]:
+        SweepStore.create_or_open(tmp / "s.zarr", study)
+        left = sorted(p.name for p in tmp.iterdir())
+        shutil.rmtree(tmp / "s.zarr")  # the store itself is not what this case is about
+        return left
+
+    return action

@@ -246,7 +246,11 @@ def _api_retries(tmp: Path):  # noqa: ANN202
     return lambda: run_study(study, tmp / "new.zarr", retries=-1)
 
 
-@case("sweeps/api-max-points-keyword-raises-the-limit", 19, Accepted(lambda axis: None if len(axis) == 5000 else 1 / 0))
+def _five_thousand(axis: Any) -> None:
+    assert len(axis) == 5000, len(axis)
+
+
+@case("sweeps/api-max-points-keyword-raises-the-limit", 19, Accepted(_five_thousand))
 def _api_max_points(tmp: Path):  # noqa: ANN202
     from twolink_pin.sweep import parse_axis
 
