@@ -182,3 +182,21 @@ def test_shown_page_draws_the_arm_inside_its_sandboxed_frame(arm, run, tmp_path)
     assert drawn > 300, f"the arm was not drawn in the frame ({drawn} blue pixels)"
     assert pwned == "undefined"
     assert not errors, errors
+
+
+@pytest.mark.skipif(find_chromium() is None, reason="needs Debian's chromium (CI installs it in .ci/run)")
+def test_live_cell_connects_a_browser_to_the_server(tmp_path):
+    """The live viewer's frame, in a page as a notebook shows it, opens meshcat's page
+    and its WebSocket (the loopback Host check lets the frame's requests through)."""
+    with LiveViewer() as viewer:
+        cell = tmp_path / "cell.html"
+        cell.write_text("<!DOCTYPE html><html><body>" + viewer.jupyter_cell(height=300).data + "</body></html>",
+                        encoding="utf-8")
+        with Browser() as browser:
+            browser.open(cell.as_uri())
+            end = time.monotonic() + DEADLINE
+            while viewer.browsers() == 0:
+                assert time.monotonic() < end, f"no browser connected within {DEADLINE:g} s"
+                time.sleep(0.1)
+            connected = viewer.browsers()
+    assert connected == 1
