@@ -85,14 +85,11 @@ SEEDS = 40
 NOISE = 1e-4  # [rad]
 
 
-@pytest.mark.xfail(strict=True, reason="measured coverage is about 0.87, not 0.95: the standard errors are about 30 % "
-                   "too small at this noise (velocity noise is not bias-compensated; second-order noise terms)")
 def test_two_sigma_intervals_cover_the_truth_about_95_percent(free_run, source_arm, true_arm):
-    # 40 seeds x 11 parameters = 440 intervals (correlated within a seed). For independent
-    # intervals at p = 0.9545 the count is binomial: mean 420, sd 4.4; the band
-    # [0.88, 0.995] (387 to 438) is wider than 3 sd for the correlation, yet fails standard
-    # errors 30 % too small (p = 0.87 -> 383) or grossly too large (440 every time).
-    # Measured: 0.868 (382 of 440), hence the strict xfail until the estimator improves.
+    # 40 seeds x 11 parameters = 440 intervals. Were they independent, the count inside at
+    # p = 0.9545 would be binomial: mean 420, sd 4.4 (1.0 %), 3 sd = [0.924, 0.985]; the
+    # band [0.91, 0.99] is a little wider for the correlation of one seed's 11 intervals.
+    # It fails standard errors 20 % too small (p = 0.89) or 50 % too large (p = 0.995).
     rec = Recording.from_trajectory(free_run).without_derivatives()
     inside = []
     for seed in range(SEEDS):
@@ -102,4 +99,4 @@ def test_two_sigma_intervals_cover_the_truth_about_95_percent(free_run, source_a
         se = np.array([e.std_error for e in result.estimates])[:-1]
         inside.append(np.abs(est - truth) <= 2 * se)
     share = float(np.mean(inside))
-    assert 0.88 <= share <= 0.995, share
+    assert 0.91 <= share <= 0.99, share

@@ -15,15 +15,22 @@ singular value below :data:`EXCITATION_TOLERANCE` of the largest) the source arm
 value is kept, and the parameters in it are reported as not excited instead of being
 fitted from noise.
 
-**Standard errors.**  With derivatives from the Savitzky-Golay filter, the errors of two
-samples are correlated when their windows overlap.  The covariance is the sandwich
-:math:`W^{+} S W^{+T}` with :math:`S` summing the residual products of every pair of
-samples fewer than ``window`` apart (a truncated, unweighted Newey-West estimator: to
-first order the errors of samples further apart are independent), times
-``rows / (rows - parameters)``.  What they do not contain: the bias of the filter (the
-signal beyond its cut-off is lost) and the errors-in-variables bias of noisy angles in
-the regressor, which grows with the noise variance; both are small while the cut-off is
-above the motion's bandwidth and the noise well below the motion.
+**Noisy regressors.**  With derivatives from the Savitzky-Golay filter the accelerations
+carry the angle noise amplified (its variance ``sigma^2 |c^2|^2``, ``c^2`` the filter's
+acceleration kernel), and noise inside the regressor biases least squares towards
+zero (errors in variables; for the paper's arm at 1e-4 rad noise, 10 to 20 standard
+errors).  The regressor is linear in the accelerations, so the expected Gram of that
+noise is known and subtracted from the normal equations (bias-compensated least
+squares); the noise is estimated from what the smoothing removes.
+
+**Standard errors.**  First-order propagation of white angle noise through the filter
+and the torque residual (Pinocchio's RNEA derivatives at the estimate): the errors of
+samples whose windows overlap are correlated exactly as they are; plus the covariance of
+the compensation's own fluctuation (Gaussian fourth moments of the acceleration noise);
+for driven motions, plus the torque noise the angles do not explain.  With recorded
+(exact) derivatives, the ordinary least-squares covariance of the residual.  Not in
+them: the filter's bias (the signal beyond the cut-off is lost), small while the cut-off
+is well above the motion's bandwidth.
 
 **Free motions.**  Without a motor torque the equations are homogeneous: multiplying
 every mass, inertia, stiffness, damping and friction by the same factor gives the same
@@ -223,12 +230,16 @@ def identify(
                                   "unknown base parameters; record a longer motion", name="recordings",
                                   value=wb.shape[0])
     prior_base = base.values(prior[unknown])
-    noise = _acceleration_noise(arm, blocks, friction, unknown, base.independent, known_idx, c)
-    fit = _solve(wb, y, prior_base, arm.nv, noise)
+    noise = (None if all(b.kernels is None for b in blocks) else
+             _AccelerationNoise(arm, blocks, friction, unknown, base.independent, known_idx, c))
+    fit = _solve(wb, y, prior_base, arm.nv, None if noise is None else noise.gram)
     theta = prior.copy()
     theta[unknown] = base.expand(fit.theta, prior[unknown])
     theta[known_idx] = c
     fit = _with_covariance(fit, _Derivatives(arm, theta, friction), blocks, is_free)
+    if noise is not None:
+        extra = fit.normal_inverse @ noise.second_order(fit.weights, fit.theta) @ fit.normal_inverse.T
+        fit = replace(fit, covariance=fit.covariance + np.where(np.isfinite(fit.covariance), extra, 0.0))
     _warn(base, fit)
     return _result(arm, recs, parameters, prior, base, unknown, known_values, fit, is_free, how, friction, inertia)
 
@@ -244,6 +255,8 @@ class _Fit:
     rows: int
     influence: FloatArray  # (size, rows): d theta / d residual of each row (weights included)
     residual: FloatArray  # (rows,) unweighted residual [N m]
+    normal_inverse: FloatArray  # (size, size): d theta / d (right-hand side of the weighted normal equations)
+    weights: FloatArray  # (rows,) the row weights of the final pass
 
 
 def _solve(wb: FloatArray, y: FloatArray, prior: FloatArray, nv: int,
@@ -289,48 +302,77 @@ def _solve(wb: FloatArray, y: FloatArray, prior: FloatArray, nv: int,
     condition = float(s[0] / s[on][-1]) if np.any(on) else float("inf")
     influence = solver / scale[:, np.newaxis] * last_weights[np.newaxis, :]
     return _Fit(theta=x / scale, covariance=np.zeros((size, size)), excited=excited, weak=weak, condition=condition,
-                residual_rms=spread, rows=rows, influence=influence, residual=residual)
+                residual_rms=spread, rows=rows, influence=influence, residual=residual,
+                normal_inverse=(basis @ reduced @ basis.T) / np.outer(scale, scale), weights=last_weights)
 
 
-def _acceleration_noise(arm: Arm, blocks: Sequence[_Samples], friction: bool, unknown: Sequence[int],
-                        independent: Sequence[int], known: Sequence[int], c: FloatArray,
-                        ) -> Callable[[FloatArray], tuple[FloatArray, FloatArray]] | None:
-    """The expected Gram ``E[dW^T dW]`` that the filtered accelerations' noise adds, as a
-    function of the row weights: the regressor is linear in ``a``, so ``dW_n = sum_i
-    B_ni da_i(n)`` with ``B_ni = W(q_n, 0, e_i) - W(q_n, 0, 0)`` and ``var da_i = sigma_i^2
-    |c^2|^2`` (the acceleration kernel's squared norm)."""
-    if all(b.kernels is None for b in blocks):
-        return None
-    nv = arm.nv
-    cols = [unknown[i] for i in independent]
-    parts = []  # per block: (B restricted to base columns (N, nv_i, nv_row, size), B @ c (N, nv_i, nv_row), var)
-    for b in blocks:
-        if b.kernels is None or b.noise is None:
-            continue
-        n = b.q.shape[0]
-        zero = np.zeros_like(b.q)
-        w0 = regressor(arm, b.q, zero, zero, friction=friction).reshape(n, nv, -1)
-        per_joint = []
-        for i in range(nv):
-            unit = np.zeros_like(b.q)
-            unit[:, i] = 1.0
-            per_joint.append(regressor(arm, b.q, zero, unit, friction=friction).reshape(n, nv, -1) - w0)
-        big = np.stack(per_joint, axis=1)  # (N, nv_i, nv_row, p)
-        variance = b.noise**2 * float(b.kernels[2] @ b.kernels[2])
-        parts.append((big[..., cols], big[..., list(known)] @ c if known else np.zeros(big.shape[:3]), variance))
+class _AccelerationNoise:
+    r"""What the noise of the filtered accelerations does to the normal equations.
 
-    def gram(weights: FloatArray) -> tuple[FloatArray, FloatArray]:
-        w = weights[:nv]  # the weights are per joint, the same at every sample
-        n_uu = np.zeros((len(cols), len(cols)))
-        n_uk = np.zeros(len(cols))
-        for b_u, b_k, variance in parts:
+    The regressor is linear in ``a``: ``dW_n = sum_i B_ni da_i(n)`` with ``B_ni = W(q_n, 0,
+    e_i) - W(q_n, 0, 0)``; the joints' noises are independent, and at lag ``l`` samples
+    ``E[da_i(n) da_i(n + l)] = sigma_i^2 rho(l)``, ``rho`` the autocorrelation of the
+    acceleration kernel ``c^2``.  :meth:`gram` is the expected ``E[dW^T dW]`` that biases
+    least squares (subtracted: bias-compensated least squares); :meth:`second_order` the
+    covariance of its fluctuation ``(dW^T dW - E) theta`` (Gaussian fourth moments),
+    which the first-order propagation misses.
+    """
+
+    def __init__(self, arm: Arm, blocks: Sequence[_Samples], friction: bool, unknown: Sequence[int],
+                 independent: Sequence[int], known: Sequence[int], c: FloatArray) -> None:
+        nv = arm.nv
+        self.nv = nv
+        cols = [unknown[i] for i in independent]
+        self.size = len(cols)
+        self.parts = []  # per block: B on the base columns (N, i, row, size), B_known c (N, i, row), sigma^2, rho
+        for b in blocks:
+            if b.kernels is None or b.noise is None:
+                continue
+            n = b.q.shape[0]
+            zero = np.zeros_like(b.q)
+            w0 = regressor(arm, b.q, zero, zero, friction=friction).reshape(n, nv, -1)
+            per_joint = []
+            for i in range(nv):
+                unit = np.zeros_like(b.q)
+                unit[:, i] = 1.0
+                per_joint.append(regressor(arm, b.q, zero, unit, friction=friction).reshape(n, nv, -1) - w0)
+            big = np.stack(per_joint, axis=1)  # (N, nv_i, nv_row, p)
+            kernel = b.kernels[2]
+            rho = np.array([kernel[:kernel.size - lag] @ kernel[lag:] for lag in range(kernel.size)])
+            self.parts.append((big[..., cols], big[..., list(known)] @ c if known else np.zeros(big.shape[:3]),
+                               b.noise**2, rho))
+
+    def gram(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(E[dW_B^T dW_B], E[dW_B^T dW_K] c)`` for the row weights (per joint, repeated)."""
+        w = weights[:self.nv]
+        n_uu = np.zeros((self.size, self.size))
+        n_uk = np.zeros(self.size)
+        for b_u, b_k, variance, rho in self.parts:
             bw = b_u * w[np.newaxis, np.newaxis, :, np.newaxis]
             kw = b_k * w[np.newaxis, np.newaxis, :]
-            n_uu += np.einsum("nirs,nirt,i->st", bw, bw, variance)
-            n_uk += np.einsum("nirs,nir,i->s", bw, kw, variance)
+            n_uu += rho[0] * np.einsum("nirs,nirt,i->st", bw, bw, variance)
+            n_uk += rho[0] * np.einsum("nirs,nir,i->s", bw, kw, variance)
         return n_uu, n_uk
 
-    return gram
+    def second_order(self, weights: FloatArray, theta_base: FloatArray) -> FloatArray:
+        """Covariance of ``xi = sum_n dW_n^T dW_n theta - E[...]`` (weighted base columns)."""
+        w = weights[:self.nv]
+        out = np.zeros((self.size, self.size))
+        for b_u, b_k, variance, rho in self.parts:
+            bw = b_u * w[np.newaxis, np.newaxis, :, np.newaxis]  # (N, i, row, s)
+            mass = (b_u @ theta_base + b_k) * w[np.newaxis, np.newaxis, :]  # (N, k, row): weighted M_n[:, k]
+            u = np.einsum("nirs,nkr->niks", bw, mass)  # (N, i, k, s)
+            pair = np.sqrt(np.outer(variance, variance))  # sigma_i sigma_k
+            u = u * pair[np.newaxis, :, :, np.newaxis]
+            swapped = u + u.transpose(0, 2, 1, 3)
+            for lag in range(rho.size):
+                if lag == 0:
+                    term = np.einsum("niks,nikt->st", u, swapped)
+                else:
+                    term = np.einsum("niks,nikt->st", u[:-lag], swapped[lag:])
+                    term = term + term.T
+                out += rho[lag] ** 2 * term
+        return out
 
 
 class _Derivatives:
@@ -350,24 +392,28 @@ class _Derivatives:
 
     def __call__(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         """``(N, 3, nv, nv)``: dr/dq, dr/dv, dr/da at each sample."""
-        out = np.empty((q.shape[0], 3, q.shape[1], q.shape[1]))
+        nv = q.shape[1]
+        out = np.empty((q.shape[0], 3, nv, nv))
         for n in range(q.shape[0]):
-            dq, dv, da = pin.computeRNEADerivatives(self.model, self.data, q[n], v[n], a[n])
-            da = np.triu(da) + np.triu(da, 1).T
-            out[n, 0], out[n, 1], out[n, 2] = dq + np.diag(self.k), dv + np.diag(self.d), da
+            out[n] = pin.computeRNEADerivatives(self.model, self.data, q[n], v[n], a[n])
+        upper = np.triu(np.ones((nv, nv), dtype=bool))
+        mass = np.where(upper, out[:, 2], 0.0)  # Pinocchio fills the upper triangle of M
+        out[:, 2] = mass + np.swapaxes(np.where(upper & ~np.eye(nv, dtype=bool), out[:, 2], 0.0), 1, 2)
+        out[:, 0] += np.diag(self.k)
+        out[:, 1] += np.diag(self.d)
         return out
 
 
 def _with_covariance(fit: _Fit, jacobians: _Derivatives, blocks: Sequence[_Samples], free: bool) -> _Fit:
-    r"""The fit with its covariance.
+    r"""The fit with its first-order covariance.
 
-    Filtered derivatives: first-order propagation of white angle noise (of the standard
-    deviation the filter's residual shows) through the filter and the residual,
+    Filtered derivatives: white angle noise (of the standard deviation the filter's
+    residual shows) propagated through the filter and the residual,
     :math:`\delta\theta = \sum_n G_n \sum_d R_d(n)\,\delta_d(n)` with
-    :math:`\delta_d(n) = \sum_k c^d_k\,\varepsilon_{n+k}`, so that the errors of samples
-    whose windows overlap are correlated exactly as they are; for driven motions the
-    residual variance the angle noise does not explain is added as torque noise.
-    Recorded derivatives: the ordinary least-squares covariance of the residual.
+    :math:`\delta_d(n) = \sum_k c^d_k\,\varepsilon_{n+k}` (``R_d`` the residual's
+    Jacobians, ``G_n`` the estimate's sensitivity to the residual at sample ``n``); for
+    driven motions the residual variance the angle noise does not explain is added as
+    torque noise.  Recorded derivatives: the least-squares covariance of the residual.
     """
     size, rows = fit.influence.shape
     nv = blocks[0].q.shape[1]
