@@ -85,10 +85,11 @@ SEEDS = 40
 NOISE = 1e-4  # [rad]
 
 
-def test_two_sigma_intervals_cover_the_truth_about_95_percent(free_run, source_arm, true_arm):
-    # 40 seeds x 11 parameters = 440 intervals. Were they independent, the count inside at
-    # p = 0.9545 would be binomial: mean 420, sd 4.4 (1.0 %), 3 sd = [0.924, 0.985]; the
-    # band [0.91, 0.99] is a little wider for the correlation of one seed's 11 intervals.
+def test_two_sigma_intervals_of_parameters_and_rest_angles_cover_the_truth(free_run, source_arm, true_arm):
+    # 40 seeds x (11 parameters + 2 rest angles) = 520 intervals. Were they independent, the
+    # count inside at p = 0.9545 would be binomial: mean 496, sd 4.8 (0.9 %), 3 sd =
+    # [0.927, 0.982]; the band [0.91, 0.99] is a little wider for the correlation of one
+    # seed's intervals.
     # It fails standard errors 20 % too small (p = 0.89) or 50 % too large (p = 0.995).
     rec = Recording.from_trajectory(free_run).without_derivatives()
     inside = []
@@ -97,6 +98,8 @@ def test_two_sigma_intervals_cover_the_truth_about_95_percent(free_run, source_a
         truth = result.values_for(true_arm)[:-1]
         est = np.array([e.value for e in result.estimates])[:-1]
         se = np.array([e.std_error for e in result.estimates])[:-1]
-        inside.append(np.abs(est - truth) <= 2 * se)
+        rest = np.array([[r.value, r.std_error] for r in result.rest_angles])
+        inside.append(np.concatenate([np.abs(est - truth) <= 2 * se,
+                                      np.abs(rest[:, 0] - [s.rest_angle for s in SPRINGS]) <= 2 * rest[:, 1]]))
     share = float(np.mean(inside))
     assert 0.91 <= share <= 0.99, share

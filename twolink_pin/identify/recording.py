@@ -116,10 +116,14 @@ class Recording:
         lo = -np.inf if start is None else float(start)
         hi = np.inf if stop is None else float(stop)
         keep = (self.t >= lo) & (self.t <= hi)
+
         def pick(x: FloatArray | None) -> FloatArray | None:
             return None if x is None else x[keep]
-        return Recording(t=self.t[keep], q=self.q[keep], joint_names=self.joint_names, tau=pick(self.tau),
-                         v=pick(self.v), a=pick(self.a), source=f"{self.source} [{lo:g}, {hi:g}] s")
+
+        t = self.t[keep]
+        label = f"{self.source} [{t[0]:.4g}, {t[-1]:.4g}] s" if t.size else self.source
+        return Recording(t=t, q=self.q[keep], joint_names=self.joint_names, tau=pick(self.tau),
+                         v=pick(self.v), a=pick(self.a), source=label)
 
     def split(self, holdout: float) -> tuple[Recording, Recording]:
         """``(estimation, validation)``: the last ``holdout`` fraction of the duration (0 < holdout < 1) held out."""

@@ -221,7 +221,8 @@ class IdentificationResult:
         lines += ["", "rest angles q0 = (k q0) / k [rad], standard error by the delta method"]
         true_rest = None if reference is None else reference.rest_angles
         for j, r in enumerate(self.rest_angles):
-            text = f"  {r.joint:<20} {_number(r.value)} +- {_number(r.std_error, 10).strip():<10}"
+            text = (f"  {r.joint:<20} {'-':>12}    {'':<10}" if math.isnan(r.value) else
+                    f"  {r.joint:<20} {_number(r.value)} +- {_number(r.std_error, 10).strip():<10}")
             if true_rest is not None:
                 text += f" true {true_rest[j]:.6g}"
             lines.append(f"{text}  {r.status}")

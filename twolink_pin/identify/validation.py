@@ -64,7 +64,10 @@ class Validation:
                     if self.within_whole_part else
                     f"the prediction stays within {self.tolerance:g} rad for {self.horizon:.3g} s of {duration:.3g} s"),
                  f"  RMS angle error {self.rms_error:.3g} rad, largest {float(np.max(self.error)):.3g} rad"]
-        if self.lyapunov_exponent is not None and self.lyapunov_horizon is not None:
+        if self.lyapunov_exponent is not None and self.lyapunov_exponent <= 0.0:
+            lines.append(f"  Lyapunov exponent {self.lyapunov_exponent:.3g} 1/s <= 0: the motion is not chaotic over "
+                         "the part, and errors do not grow exponentially (no Lyapunov bound)")
+        elif self.lyapunov_exponent is not None and self.lyapunov_horizon is not None:
             lines.append(f"  Lyapunov bound: lambda = {self.lyapunov_exponent:.3g} 1/s from an initial error of "
                          f"{self.initial_error:.2g} rad gives t_h = ln({self.tolerance:g} / "
                          f"{self.initial_error:.2g}) / lambda = {self.lyapunov_horizon:.3g} s")
