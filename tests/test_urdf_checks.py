@@ -92,6 +92,18 @@ REFUSED = {
     "bad safety controller": (_swap(JOINT2_END, '<axis xyz="0.0 0.0 1.0" /><safety_controller k_velocity="1 "/>'
                                                 '\n  </joint>\n  <joint name="tip_joint"'),
                               r"joint 'joint2' safety_controller k_velocity='1 ' is not a number"),
+    "inertial without mass": (_swap('<mass value="1.0" />', ""), r"link 'link1' inertial has no <mass>"),
+    "mass without value": (_swap('<mass value="1.0" />', "<mass/>"), r"link 'link1' mass has no 'value' value"),
+    "inertial without inertia": (_swap('<inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.0" iyz="0.0" izz="1.0" />', ""),
+                                 r"link 'link1' inertial has no <inertia>"),
+    "inertia without izz": (_swap(' izz="1.0" />', " />"), r"link 'link1' inertia has no 'izz' value"),
+    "revolute limit without effort": (_swap('effort="1" velocity="1"/>', 'velocity="1"/>', _revolute("-1", "1")),
+                                      r"joint 'joint2' limit has no 'effort' value"),
+    "cylinder without length": (_swap('<cylinder radius="0.06" length="0.08" />', '<cylinder radius="0.06" />'),
+                                r"link 'link1' visual 2 'link1_joint_marker' cylinder has no 'length' value"),
+    "box without size": (_swap('<box size="0.2 0.2 0.1" />', "<box/>"), r"box has no 'size' value"),
+    "empty geometry": (_swap('<box size="0.2 0.2 0.1" />', ""), r"visual 1 'base_block' geometry has no shape"),
+    "mesh without filename": (_swap('<box size="0.2 0.2 0.1" />', "<mesh/>"), r"mesh has no filename"),
     "2_000 colour": (_swap('<color rgba="0.5 0.5 0.5 1.0" />', '<color rgba="0.5 0.5 0.5 1_0" />'),
                      r"material color rgba='1_0' is not a number"),
 }

@@ -90,9 +90,8 @@ CASES = {
                                    '<inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0" />\n'
                                    '    </inertial>\n    <visual name="link2_bar">'),
                              r"joint 'joint2' moves no mass or inertia"),
-    "native parser error": (_swap('<joint name="joint1" type="continuous">',
-                                  '<joint name="joint1" type="revolute"><limit lower="-1" upper="1"/>'),
-                            r"Pinocchio could not build the model \(.*joint \[joint1\]: limit has no effort"),
+    "native parser error": (_swap('<robot name="twolink">', "<robot>"),
+                            r"Pinocchio could not build the model \(.*No name given for the robot"),
 }
 
 

@@ -205,8 +205,13 @@ def _check_inertial(source: str, link: ET.Element) -> None:
     if inertial is None:
         return
     _check_origin(source, _one(source, inertial, "origin", where + " inertial"), where + " inertial origin")
+    # urdfdom drops an inertial without <mass value> or a full <inertia> (the link then
+    # weighs nothing), so they are required here rather than defaulted.
     mass_el = _one(source, inertial, "mass", where + " inertial")
-    mass = _float(source, where + " mass", "value", None if mass_el is None else mass_el.get("value"), 0.0)
+    if mass_el is None:
+        raise URDFError(f"{source}: {where} inertial has no <mass>; the URDF parser would drop the whole inertial",
+                        source=source, element=name)
+    mass = _float(source, where + " mass", "value", mass_el.get("value"))
     if mass < 0.0:
         raise URDFError(
             f"{source}: {where} has mass {mass!r} kg; a mass must be >= 0",
@@ -215,9 +220,10 @@ def _check_inertial(source: str, link: ET.Element) -> None:
         )
     inertia_el = _one(source, inertial, "inertia", where + " inertial")
     if inertia_el is None:
-        return
+        raise URDFError(f"{source}: {where} inertial has no <inertia>; the URDF parser would drop the whole "
+                        "inertial", source=source, element=name)
     keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    vals = {k: _float(source, where + " inertia", k, inertia_el.get(k), 0.0) for k in keys}
+    vals = {k: _float(source, where + " inertia", k, inertia_el.get(k)) for k in keys}
     tensor = np.array(
         [
             [vals["ixx"], vals["ixy"], vals["ixz"]],
@@ -387,17 +393,21 @@ _JOINT_CHILDREN = ("origin", "parent", "child", "axis", "limit", "dynamics", "mi
 #: (a text it cannot read fails the whole model): checked to name them.
 _JOINT_NUMBERS = {"mimic": ("multiplier", "offset"), "calibration": ("rising", "falling"),
                   "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity")}
-#: Shapes of ``<geometry>`` and their numeric attributes: (attribute, count) pairs.
-_SHAPES: dict[str, tuple[tuple[str, int], ...]] = {
-    "box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)), "sphere": (("radius", 1),),
-    "capsule": (("radius", 1), ("length", 1)), "mesh": (("scale", 3),),
+#: Shapes of ``<geometry>`` and their numeric attributes: (attribute, count, required).
+#: urdfdom drops a visual whose shape lacks a required one.
+_SHAPES: dict[str, tuple[tuple[str, int, bool], ...]] = {
+    "box": (("size", 3, True),), "cylinder": (("radius", 1, True), ("length", 1, True)),
+    "sphere": (("radius", 1, True),), "capsule": (("radius", 1, True), ("length", 1, True)),
+    "mesh": (("scale", 3, False),),
 }
 
 
 def _check_shapes(source: str, link: ET.Element) -> None:
-    """Check each ``<visual>`` and ``<collision>`` of ``link`` as the C++ parser reads it:
-    one origin (finite xyz [m], rpy [rad]), one geometry of one shape whose sizes [m] are
-    numbers, a colour of four numbers."""
+    """Check each ``<visual>`` and ``<collision>`` of ``link`` as the C++ parser reads it
+    (which drops, with a message no one sees, one that fails): one origin (finite xyz
+    [m], rpy [rad]), one geometry of exactly one shape with its sizes [m] (a mesh with
+    its file name), a colour of four numbers.  (A material without a name draws all the
+    same, so example-robot-data's are accepted.)"""
     name = link.get("name")
     counts = {"visual": 0, "collision": 0}
     for shape_el in link:
@@ -409,20 +419,31 @@ def _check_shapes(source: str, link: ET.Element) -> None:
         _check_origin(source, _one(source, shape_el, "origin", where), where + " origin")
         geometry = _one(source, shape_el, "geometry", where)
         shapes = [] if geometry is None else [g for g in geometry if isinstance(g.tag, str)]
-        if len(shapes) > 1:
-            raise URDFError(f"{source}: {where} geometry has {len(shapes)} shapes "
-                            f"({', '.join(f'<{g.tag}>' for g in shapes)}); it may have one",
+        if len(shapes) != 1:
+            found = f"{len(shapes)} shapes ({', '.join(f'<{g.tag}>' for g in shapes)})" if shapes else "no shape"
+            raise URDFError(f"{source}: {where} " + ("has no <geometry>" if geometry is None else
+                                                     f"geometry has {found}") + "; it needs one",
                             source=source, element=name)
-        for shape in shapes:
-            for attr, n in _SHAPES.get(shape.tag, ()):
-                if n == 1:
-                    _float(source, f"{where} {shape.tag}", attr, shape.get(attr), 0.0)
-                else:
-                    _vector(source, f"{where} {shape.tag}", attr, shape.get(attr), n, (1.0,) * n)
+        _check_shape(source, f"{where} {shapes[0].tag}", shapes[0])
         material = _one(source, shape_el, "material", where)
         colour = None if material is None else _one(source, material, "color", where + " material")
         if colour is not None:
             _vector(source, where + " material color", "rgba", colour.get("rgba"), 4, (1.0,) * 4)
+
+
+def _check_shape(source: str, where: str, shape: ET.Element) -> None:
+    """The sizes [m] of one ``<box>``, ``<cylinder>``, ``<sphere>``, ``<capsule>`` or
+    ``<mesh>`` (which also needs a file name); other shapes are left to Pinocchio."""
+    if shape.tag == "mesh" and not shape.get("filename"):
+        raise URDFError(f"{source}: {where} has no filename", source=source, element=where)
+    for attr, n, required in _SHAPES.get(shape.tag, ()):
+        text = shape.get(attr)
+        if text is None and required:
+            raise URDFError(f"{source}: {where} has no '{attr}' value", source=source, element=where)
+        if n == 1:
+            _float(source, where, attr, text, 1.0)
+        else:
+            _vector(source, where, attr, text, n, (1.0,) * n)
 
 
 def _new_name(source: str, element: ET.Element, kind: str, seen: Container[str]) -> str:
@@ -506,8 +527,8 @@ def _axis(source: str, joint: ET.Element, where: str) -> tuple[float, float, flo
 def _limits(source: str, joint: ET.Element, where: str, jtype: str) -> tuple[float, float]:
     """``(lower, upper)`` [rad]: a revolute joint's ``<limit>``, ``(-inf, inf)`` for a continuous one.
 
-    A revolute joint must have a ``<limit>``; ``effort`` [N m] and ``velocity`` [rad/s],
-    where given, must be finite numbers (they are not used).
+    A revolute joint must have a ``<limit>`` with ``effort`` [N m] and ``velocity``
+    [rad/s] (the URDF parser requires them), finite numbers where given (they are not used).
     """
     limit = joint.find("limit")
     lower, upper = -math.inf, math.inf
@@ -528,7 +549,7 @@ def _limits(source: str, joint: ET.Element, where: str, jtype: str) -> tuple[flo
             )
     if limit is not None:
         for attr in ("effort", "velocity"):
-            _float(source, where + " limit", attr, limit.get(attr), 0.0)
+            _float(source, where + " limit", attr, limit.get(attr), None if jtype == "revolute" else 0.0)
     return lower, upper
 
 

@@ -440,6 +440,12 @@ _SILENT: dict[str, tuple[Callable[[], str], tuple[str, ...]]] = {
                             ("link 'link1' inertial origin", "rpy='nan'")),
     "inf-joint-origin": (lambda: _swap(_ORIGIN, '<origin xyz="1.0 0.0 -inf" rpy="0.0 0.0 0.0" />\n    <axis'),
                          ("joint 'joint2' origin", "xyz='-inf'")),
+    "inertial-without-mass": (lambda: _swap(_MASS, ""), ("link 'link1'", "no <mass>")),
+    "inertia-without-izz": (lambda: _swap(' izz="1.0" />', " />"), ("link 'link1' inertia", "'izz'")),
+    "cylinder-without-length": (lambda: _swap('<cylinder radius="0.06" length="0.08" />', '<cylinder radius="0.06" '
+                                              '/>'), ("link 'link1' visual", "'length'")),
+    "revolute-limit-without-velocity": (lambda: _swap('effort="1" velocity="1"/>', 'effort="1"/>',
+                                                      _revolute("-1", "1")), ("joint 'joint2' limit", "'velocity'")),
     "two-shapes": (lambda: _swap('<sphere radius="0.04" />', '<sphere radius="0.04" /><box size="1 1 1"/>'),
                    ("link 'tip' visual", "2 shapes")),
 }
