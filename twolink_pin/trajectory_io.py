@@ -168,7 +168,8 @@ def _parse_header(path: Path, text: str) -> tuple[tuple[str, ...], dict[str, Any
         kind = HEADER_KEYS[key]
         value = raw.get(key)
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-            raise bad_file(path, f"header key {key!r} must be a {kind.__name__}, got {value!r:.60}")
+            what = {bool: "true or false", str: "a string", int: "an integer"}[kind]
+            raise bad_file(path, f"header key {key!r} must be {what}, got {value!r:.60}")
     return tuple(names), raw
 
 

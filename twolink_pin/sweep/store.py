@@ -47,7 +47,7 @@ import numpy as np
 
 from .._atomic import remove_stale_temporaries, temporary_prefix, umask
 from ..errors import DependencyError, StoreError, TwoLinkError
-from .grid import Region, region_shape
+from .grid import Grid, Region, region_shape
 from .quantities import stored_arrays
 from .study import FORMAT, Study
 
@@ -331,13 +331,20 @@ class SweepStore:
         return [a.name for a in stored_arrays(self.study.keep)]
 
     def variable(self, name: str) -> np.ndarray:
-        """The stored values of a swept variable (grid axis or per-point values)."""
-        if name not in self.study.space.names:
+        """The values of a swept variable (grid axis or per-point values).
+
+        Taken from the study's description (which the study id vouches for), not from the
+        store's copy of them (kept for other tools), so a damaged copy cannot misplace
+        a map."""
+        space = self.study.space
+        if name not in space.names:
             raise StoreError(
-                f"{self.path}: {name!r} is not a swept variable; swept: {', '.join(self.study.space.names)}",
+                f"{self.path}: {name!r} is not a swept variable; swept: {', '.join(space.names)}",
                 path=str(self.path),
             )
-        return np.asarray(self._group[name][...])
+        if isinstance(space, Grid):
+            return next(a.array for a in space.axes if a.name == name)
+        return space.values(tuple(slice(0, n) for n in space.shape))[name]
 
     def metadata(self) -> dict[str, Any]:
         """The store's ``twolink_sweep`` attributes (study description, versions) as a dict."""

@@ -170,6 +170,13 @@ def _cli_plot(tmp: Path):  # noqa: ANN202
     return CliCall(("sweep", "plot", "s.zarr", "--out", "map.png"), ("s.zarr", "chunk (1, 0)"))
 
 
+@case("sweeps/cli-plot-axis-copy-damaged", 18, produces=("map.png",))
+def _cli_plot_axis(tmp: Path):  # noqa: ANN202 -- the axes come from the study description, not this copy
+    path = _store(tmp)
+    _chunk(path, "q1", (0,)).write_bytes(os.urandom(64))
+    return CliCall(("sweep", "plot", "s.zarr", "--out", "map.png"), ok=True)
+
+
 @case("sweeps/cli-plot-corrupt-metadata", 18)
 def _cli_plot_meta(tmp: Path):  # noqa: ANN202
     path = _store(tmp)
