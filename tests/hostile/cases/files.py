@@ -276,6 +276,12 @@ def _unknown_parameter(tmp: Path):  # noqa: ANN202
     return _rebuild(_with_meta(tmp, "param.npz", lambda h: h["metadata"]["parameters"].update(bogus=1.0)))
 
 
+@case("files/npz-metadata-unknown-parameter-cli", 13)
+def _unknown_parameter_cli(tmp: Path):  # noqa: ANN202
+    _with_meta(tmp, "param.npz", lambda h: h["metadata"]["parameters"].update(bogus=1.0))
+    return CliCall(("torques", "paper:slender-rod", "--motion", "file:param.npz"), ("param.npz", "'bogus'"))
+
+
 @case("files/npz-metadata-parameter-missing", 13, Refused(TrajectoryFileError, ("noparam.npz", "'m2'")))
 def _missing_parameter(tmp: Path):  # noqa: ANN202
     return _rebuild(_with_meta(tmp, "noparam.npz", lambda h: h["metadata"]["parameters"].pop("m2")))

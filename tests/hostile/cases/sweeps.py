@@ -293,6 +293,12 @@ def _at_beyond(tmp: Path):  # noqa: ANN202
     return CliCall(("sweep", "plot", "s.zarr", "--out", "p.png", "--at", "v1=1.26"), ("v1=1.26",))
 
 
+@case("sweeps/cli-at-on-the-maps-own-axis", 19)
+def _at_own_axis(tmp: Path):  # noqa: ANN202 -- the issue's '--at q1=5': q1 is the map's x axis
+    _store(tmp)
+    return CliCall(("sweep", "plot", "s.zarr", "--out", "p.png", "--at", "q1=5"), ("q1", "x axis"))
+
+
 @case("sweeps/cli-at-not-an-axis", 19)
 def _at_unknown(tmp: Path):  # noqa: ANN202
     _store(tmp, _AXES3)
