@@ -88,3 +88,17 @@ def test_a_spring_the_motion_does_not_excite_is_reported_not_fitted(arm):
     assert math.isnan(result.estimate("k[joint2]").std_error)
     assert result.rest_angles[1].status == "not excited"
     assert result.estimate("k[joint1]").value == pytest.approx(40.0, rel=1e-8)
+
+
+def test_a_spring_holding_link_1_upright_is_flagged_as_weakly_excited(arm):
+    # With q0 = pi/2 link 1 swings about the upright, where cos q1 ~ 0: its gravity
+    # column nearly equals a combination of the spring's q1 and constant columns.
+    from twolink_pin import simulate
+
+    true_arm = load_arm(P, springs=[Spring(40.0, math.pi / 2), Spring(15.0, 0.0)], damping=[0.2, 0.1])
+    run = simulate(true_arm, [math.pi / 3, math.pi / 4], [0.0, 0.0], 10.0, samples=1001)
+    noisy = Recording.from_trajectory(run).with_noise(1e-4, 0)
+    with pytest.warns(ExcitationWarning, match=r"hardly excites .*k\[joint1\]"):
+        result = identify(arm, noisy, known={"mx2": 0.5})
+    assert result.estimate("k[joint1]").status == "weak"
+    assert result.estimate("k[joint2]").status == "identified"
