@@ -146,7 +146,8 @@ def _scale_error(arm: Arm, parameters: Sequence[Parameter], known: dict[int, flo
     return (f"a free motion (no motor torque) determines the parameters only up to a common factor: scaling every "
             f"mass, inertia, stiffness and damping alike gives the same motion, whatever the gravity. Known: "
             f"{given}, which does not fix that factor (a known value must act on the motion in a way the unknown "
-            f"parameters cannot imitate; a mass grouped into a base parameter does not). Give a non-zero value of one of: "
+            f"parameters cannot imitate; a mass grouped into a base parameter does not). Give a non-zero value of "
+            f"one of: "
             f"{', '.join(alone[:12])}{' ...' if len(alone) > 12 else ''} (known=..., --known NAME=VALUE), or take "
             "the inertias from the URDF (inertia='source', --inertia source)")
 
