@@ -55,7 +55,8 @@ def test_live_writers_other_targets_and_symlinks_are_left_alone(tmp_path):
     assert (tmp_path / "target-of-link").read_text() == "kept"
 
 
-@pytest.mark.parametrize("name", ["x.html\0", "a\0b.npz", "", ".", "..", "r" * 256 + ".csv"])
+@pytest.mark.parametrize("name", ["x.html\0", "a\0b.npz", "", ".", "..", "r" * 256 + ".csv",
+                                  "/".join(["d" * 200] * 21) + "/x.csv"])
 def test_names_no_file_can_have_are_refused_naming_the_path(tmp_path, name):
     target = tmp_path / name if name not in ("", ".", "..") else name
     with pytest.raises(OutputPathError) as caught:

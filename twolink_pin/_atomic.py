@@ -38,6 +38,7 @@ _NAME_ATTEMPTS = 100
 _MARK = "twolink-partial"  #: the word every temporary's name carries
 _NAME_KEPT = 200  #: [characters] of the target's name kept in a temporary's name (255 bytes at most in all)
 _MAX_NAME_BYTES = 255  #: longest file name (bytes) of the usual file systems
+_MAX_PATH_BYTES = 4096  #: Linux's PATH_MAX, the terminating NUL included
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], object], *, binary: bool) -> Path:
@@ -85,8 +86,9 @@ def check_output_name(path: str | os.PathLike) -> Path:
     """``path`` as a :class:`~pathlib.Path` once its name is one a file can have.
 
     Raises:
-        OutputPathError: a NUL character, an empty name (``""``, ``"."``, ``".."``) or
-            a final name over 255 bytes; the message names the path.
+        OutputPathError: a NUL character, an empty name (``""``, ``"."``, ``".."``), a
+            final name over 255 bytes or a path of 4096 bytes or more; the message names
+            the path.
     """
     text = os.fspath(path)
     if isinstance(text, bytes):
@@ -97,6 +99,10 @@ def check_output_name(path: str | os.PathLike) -> Path:
     out = Path(text)
     if not text or out.name in ("", ".", ".."):
         raise OutputPathError(f"{text!r}: not a file name to write", path=text)
+    whole = len(os.fsencode(text))
+    if whole >= _MAX_PATH_BYTES:
+        raise OutputPathError(f"{text[:60]}...: the path is {whole} bytes, longer than the {_MAX_PATH_BYTES - 1} "
+                              "the system allows", path=text)
     size = len(os.fsencode(out.name))
     if size > _MAX_NAME_BYTES:
         raise OutputPathError(f"{text[:60]}...: the file name is {size} bytes, longer than the "

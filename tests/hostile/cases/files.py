@@ -515,6 +515,12 @@ def _save_long_name(tmp: Path):  # noqa: ANN202
     return lambda: run.save(tmp / ("r" * 296 + ".csv"))
 
 
+@case("files/save-path-5000-bytes", 15, Refused(OutputPathError, ("4095",)))
+def _save_long_path(tmp: Path):  # noqa: ANN202
+    run = _run()
+    return lambda: run.save(tmp.joinpath(*["d" * 200] * 25, "run.npz"))
+
+
 @case("files/save-name-250-bytes-is-written", 15, Accepted(), produces=("r" * 246 + ".npz",))
 def _save_long_ok(tmp: Path):  # noqa: ANN202
     run = _run()
