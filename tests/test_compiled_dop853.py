@@ -164,3 +164,31 @@ def test_the_rtol_floor_warns_as_scipy_does() -> None:
         warnings.simplefilter("always")
         simulate(arm, [0.1, 0.2], [0, 0], 0.2, rtol=1e-20, backend="compiled")
     assert any("rtol" in str(w.message) for w in caught)
+
+
+def test_matlab_ode45_runs_compiled_on_an_undamped_arm_with_the_same_steps() -> None:
+    arm = _arm()
+    for kwargs in ({}, {"samples": 2}, {"refine": 1, "max_step": 0.05}):
+        a = simulate(arm, [1.0, 0.5], [0.0, 0.0], 2.0, method="matlab-ode45", rtol=1e-6, atol=1e-9, backend="scipy",
+                     **kwargs)
+        b = simulate(arm, [1.0, 0.5], [0.0, 0.0], 2.0, method="matlab-ode45", rtol=1e-6, atol=1e-9,
+                     backend="compiled", **kwargs)
+        assert a.nfev == b.nfev and a.message == b.message and a.t.shape == b.t.shape, kwargs
+        # The step sizes follow an error estimate that cancels to ~rtol of the state: the
+        # last-bit difference of the closed form and Pinocchio's ABA shows there ~1e-9.
+        np.testing.assert_allclose(b.t, a.t, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-7)
+        assert np.all(b.dissipated == 0.0) and np.all(b.input_work == 0.0)
+
+
+def test_matlab_ode45_stays_on_the_python_solver_where_the_kernel_cannot_follow() -> None:
+    damped = _arm(damping=[0.1, 0.0])
+    with pytest.raises(StateError, match="damped arm"):
+        simulate(damped, [1.0, 0.5], [0, 0], 1.0, method="matlab-ode45", backend="compiled")
+    with pytest.raises(StateError, match="sample times"):
+        simulate(_arm(), [1.0, 0.5], [0, 0], 1.0, method="matlab-ode45", samples=11, backend="compiled")
+    run = simulate(damped, [1.0, 0.5], [0, 0], 1.0, method="matlab-ode45")  # auto: the Python solver, ledger kept
+    assert run.dissipated[-1] > 0
+    # a work limit below what the run needs: the Python solver stops it where the limit falls
+    short = simulate(_arm(), [1.0, 0.5], [0, 0], 2.0, method="matlab-ode45", max_nfev=50)
+    assert not short.success and short.nfev <= 51 and "max_nfev" in short.message

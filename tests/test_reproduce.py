@@ -3,6 +3,7 @@ API (and, where possible, an independent closed-form computation) gives."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import re
@@ -48,6 +49,8 @@ def test_every_file_is_written(result, doc):
                 "errata_spring_sign.png", "compare_angles.png", "compare_velocities.png", "compare_energies.png",
                 "spring_arm_equilibria.png", "spring_arm_modes.png", "spring_design_poses.png",
                 "spring_design_move.png"}
+    if importlib.util.find_spec("crocoddyl") is not None:  # the optimal-motions section draws its figure
+        expected.add("optimal_swing_up.png")
     for name in [f"free-{r}" for r in INERTIA_READINGS] + ["paper-solver"] + list(SPRING_SETS):
         expected |= {f"fig2_angles_{name}.png", f"fig3_velocities_{name}.png", f"fig4_energies_{name}.png"}
     written = {p.name for p in result.out_dir.iterdir()}

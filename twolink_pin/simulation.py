@@ -144,12 +144,14 @@ def simulate(
         max_nfev: Work limit: right-hand-side evaluations after which the run stops
             with ``success=False``, a message and the samples reached so far.
         max_seconds: Wall-time limit [s] with the same effect (default: none).
-        backend: ``"scipy"`` (SciPy's solver on Pinocchio's ABA), ``"compiled"``
-            (SciPy's DOP853 step for step in a numba kernel on the closed form,
-            :mod:`twolink_pin.compiled.dop853`: the planar two-link arm, ``"DOP853"``, no
-            ``torque``, no ``max_seconds``, options ``max_step``/``first_step`` only;
-            results equal the SciPy path's to rounding) or ``"auto"`` (default): compiled
-            where it applies, else SciPy.
+        backend: ``"scipy"`` (the solver's Python loop on Pinocchio's ABA),
+            ``"compiled"`` (a numba kernel on the closed form, for the planar two-link arm
+            without ``torque`` or ``max_seconds``: SciPy's DOP853 step for step,
+            :mod:`twolink_pin.compiled.dop853`, options ``max_step``/``first_step``; or
+            MATLAB's ode45 step for step for an undamped arm, :mod:`twolink_pin.compiled.ode45`,
+            options ``max_step``/``initial_step``/``refine``, ode45's own output points or
+            ``samples=2``; results equal the Python path's to rounding) or ``"auto"``
+            (default): compiled where it applies, else the Python loop.
         **options: Passed to the SciPy solver (e.g. ``max_step``, ``first_step``), or to
             ode45 (``max_step``, ``initial_step``, ``refine``, ``norm_control``).
 
@@ -178,9 +180,14 @@ def simulate(
     metadata = _metadata(arm, method_name, rtol, atol, torque)
     options = dict(options)
     _check_step_options(options, t_final, method_name)
-    if _compiled_applies(backend, arm, method_name, torque, max_seconds, options):
-        assert times is not None
-        return _simulate_compiled(arm, x0, t_final, times, metadata, options, max_nfev)
+    if _compiled_applies(backend, arm, method_name, torque, max_seconds, options, times, t_final):
+        if method_name == MATLAB_ODE45:
+            run = _simulate_compiled_ode45(arm, x0, t_final, times, metadata, options, max_nfev)
+            if run is not None:
+                return run
+        else:
+            assert times is not None
+            return _simulate_compiled(arm, x0, t_final, times, metadata, options, max_nfev)
     rhs = _limited(_right_hand_side(arm, torque), max_nfev, max_seconds)
     if solver_class is None:
         return _simulate_ode45(arm, rhs, x0, t_final, times, torque, metadata, options)
@@ -193,27 +200,70 @@ BACKENDS = ("auto", "compiled", "scipy")
 _COMPILED_OPTIONS = frozenset({"max_step", "first_step"})
 
 
+_COMPILED_ODE45_OPTIONS = frozenset({"max_step", "initial_step", "refine"})
+
+
 def _compiled_applies(backend: str, arm: Arm, method_name: str, torque: TorqueFunction | None,
-                      max_seconds: float | None, options: dict[str, Any]) -> bool:
-    """Whether :func:`simulate` runs on the compiled DOP853; ``backend="compiled"`` where
-    it cannot is refused, naming why."""
+                      max_seconds: float | None, options: dict[str, Any], times: np.ndarray | None,
+                      t_final: float) -> bool:
+    """Whether :func:`simulate` runs on a compiled solver (DOP853, or MATLAB's ode45 for
+    an undamped arm); ``backend="compiled"`` where it cannot is refused, naming why."""
     if backend not in BACKENDS:
         raise StateError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}", name="backend",
                          value=backend)
     if backend == "scipy":
         return False
+    ode45 = method_name == MATLAB_ODE45
+    allowed = _COMPILED_ODE45_OPTIONS if ode45 else _COMPILED_OPTIONS
     reasons = [why for why, bad in (
         (f"{arm.source} is not the planar two-link arm built from TwoLinkParameters", not arm.is_planar_two_link),
-        (f"method {method_name!r} is not 'DOP853'", method_name != "DOP853"),
+        (f"method {method_name!r} is not 'DOP853' or 'matlab-ode45'", method_name not in ("DOP853", MATLAB_ODE45)),
         ("an input torque is given", torque is not None),
         ("max_seconds is given", max_seconds is not None),
-        (f"options {sorted(set(options) - _COMPILED_OPTIONS)} are not max_step/first_step",
-         bool(set(options) - _COMPILED_OPTIONS)),
+        (f"options {sorted(set(options) - allowed)} are not {'/'.join(sorted(allowed))}", bool(set(options) - allowed)),
+        ("matlab-ode45 on a damped arm (the compiled ode45 carries no energy ledger)",
+         ode45 and bool(np.any(arm.damping != 0.0))),
+        ("matlab-ode45 with sample times other than [0, t_final]",
+         ode45 and times is not None and not (times.size == 2 and times[0] == 0.0 and times[1] == t_final)),
     ) if bad]
     if reasons and backend == "compiled":
         raise StateError(f"backend 'compiled' cannot run this: {'; '.join(reasons)} (use backend='scipy' or 'auto')",
                          name="backend", value=backend)
     return not reasons
+
+
+def _simulate_compiled_ode45(arm: Arm, x0: np.ndarray, t_final: float, times: np.ndarray | None,
+                             metadata: TrajectoryMetadata, options: dict[str, Any],
+                             max_nfev: int) -> Trajectory | None:
+    """``matlab-ode45`` on the compiled ode45 (:mod:`twolink_pin.compiled.ode45`) for an
+    undamped arm without torque, whose energy ledger is exactly zero; ``None`` when the
+    run needs more than ``max_nfev`` evaluations (the Python solver then stops it where
+    the limit falls)."""
+    from .compiled.ode45 import ode45_two_link
+    from .compiled.two_link import packed_parameters
+
+    p = arm.parameters
+    assert p is not None
+    packed = packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
+                               rest_angle=arm.rest_angles, damping=arm.damping)
+    try:
+        result = ode45_two_link(packed, np.array([0.0, t_final]), x0[:4], rtol=metadata.rtol, atol=metadata.atol,
+                                **options)
+    except SolverError as err:
+        if err.name == "fun":
+            raise SimulationError(f"matlab-ode45: {err}", time=err.time) from err
+        raise StateError(str(err), name=err.name, value=err.value) from err
+    stats = result.stats
+    if stats.nfevals > max_nfev:
+        return None
+    t, y = result.t, result.y
+    if times is not None and stats.success:  # samples = 2: the ends of MATLAB's refined output
+        t, y = t[[0, -1]], y[[0, -1]]
+    x = np.zeros((t.size, 6))
+    x[:, :4] = y
+    message = stats.message if not stats.success else (
+        f"{stats.nsteps} successful steps, {stats.nfailed} failed attempts, {stats.nfevals} function evaluations")
+    return _assemble(arm, t, x, None, stats.success, message, stats.nfevals, metadata)
 
 
 def _simulate_compiled(arm: Arm, x0: np.ndarray, t_final: float, times: np.ndarray, metadata: TrajectoryMetadata,

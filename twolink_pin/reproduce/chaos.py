@@ -126,7 +126,8 @@ def tolerance_sweep(arm: Arm) -> list[dict[str, float]]:
             total, kinetic = np.asarray(e.total), np.asarray(e.kinetic)
             q_final, nfev, success = q[-1], run.stats.nfevals, run.stats.success
         else:
-            tr = simulate(arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, method=MATLAB_ODE45, rtol=rtol, atol=atol)
+            tr = simulate(arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, method=MATLAB_ODE45, rtol=rtol, atol=atol,
+                          backend="scipy")
             total, kinetic = np.asarray(tr.energy.total), np.asarray(tr.energy.kinetic)
             q_final, nfev, success = tr.q[-1], tr.nfev, tr.success
         drift_j = float(np.max(np.abs(total - total[0])))

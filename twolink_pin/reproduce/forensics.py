@@ -227,7 +227,7 @@ def paper_solver_run(row: dict[str, Any]) -> Run:
     """The setting of ``row`` run through the library (Pinocchio's ABA in ode45)."""
     arm = paper_arm(row["reading"])
     trajectory = simulate(arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, method=MATLAB_ODE45,
-                          rtol=row["rtol"], atol=row["atol"])
+                          rtol=row["rtol"], atol=row["atol"], backend="scipy")  # Pinocchio, not the closed form
     label = f"ode45 RelTol {row['rtol']:.0e}, AbsTol {row['atol']:.0e}, {inertia_label(row['reading'])}"
     # The accurate solution at the paper-solver's own output times, for the departure.
     reference = simulate(arm, PAPER_Q0, PAPER_V0, PAPER_T_FINAL, t_eval=trajectory.t)

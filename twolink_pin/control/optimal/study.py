@@ -279,7 +279,7 @@ def comparison_figure(comparisons: Sequence[Comparison], path: str) -> str:
 
     n = len(comparisons)
     nv = comparisons[0].task.nv
-    fig, axes = plt.subplots(nv, n, figsize=(5.0 * n, 2.6 * nv), squeeze=False, sharex="col")
+    fig, axes = plt.subplots(nv, n, figsize=(max(6.0, 5.0 * n), 2.6 * nv), squeeze=False, sharex="col")
     for c, comp in enumerate(comparisons):
         for r in comp.rows:
             m = r.result
