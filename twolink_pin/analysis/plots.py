@@ -12,6 +12,7 @@ import numpy as np
 
 from .._atomic import atomic_write
 from ..arm import Arm
+from ..errors import OutputPathError
 from ..statics import potential_energy
 from .equilibria import Equilibrium
 from .modes import ModalAnalysis
@@ -32,10 +33,16 @@ def _pyplot() -> ModuleType:
 
 
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Save ``fig`` to ``path`` through a temporary file and a rename; close it."""
+    """Save ``fig`` to ``path`` through a temporary file and a rename; close it.
+
+    Raises:
+        OutputPathError: the folder of ``path`` does not exist (it is not created: a
+            mistyped folder must not appear on the user's disk).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     try:
+        if not path.parent.is_dir():
+            raise OutputPathError(f"{path}: folder {path.parent} does not exist", path=str(path))
         fmt = path.suffix.lstrip(".") or "png"
         return atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, bbox_inches="tight", format=fmt), binary=True)
     finally:

@@ -118,3 +118,13 @@ def _one_and_a_half_million(motion: Any) -> None:
 @case("cli/api-max-samples-keyword-raises-the-limit", 20, Accepted(_one_and_a_half_million))
 def _api_raise(tmp: Path):  # noqa: ANN202
     return lambda: _motions().pose_grid([[0.0, 1.0]], 1_500_000, max_samples=2_000_000)
+
+
+@case("cli/equilibria-plot-into-missing-folder", 20)
+def _equilibria_plot_missing_folder(tmp: Path) -> CliCall:
+    return CliCall(("equilibria", "paper", "--plot", str(tmp / "missing" / "p.png")), names=("missing",))
+
+
+@case("cli/modes-plot-into-missing-folder", 20)
+def _modes_plot_missing_folder(tmp: Path) -> CliCall:
+    return CliCall(("modes", "paper", "--plot", str(tmp / "nowhere" / "m.png")), names=("nowhere",))

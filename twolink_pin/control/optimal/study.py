@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ...analysis.motions import quintic
+from ...analysis.plots import save_figure
 from ...analysis.spring_design import design_springs
 from ...arm import Arm
 from ...checks import integer, json_compatible, positive
@@ -292,6 +293,5 @@ def comparison_figure(comparisons: Sequence[Comparison], path: str) -> str:
         axes[-1, c].set_xlabel("t [s]")
         axes[0, c].legend(fontsize=7, title="springs (effort)", title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)  # through a temporary file and a rename
     return path
