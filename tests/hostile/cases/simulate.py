@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.hostile.corpus import Accepted, Refused, case
+from tests.hostile.corpus import Accepted, CliCall, Refused, case
 from twolink_pin.errors import StateError
 
 
@@ -81,3 +81,62 @@ def _exploding_torque(tmp: Path):  # noqa: ANN202
 @case("simulate/max-seconds", 11, Accepted(_stopped))
 def _wall_time(tmp: Path):  # noqa: ANN202
     return _simulate(v0=[1e5, -1e5], max_seconds=0.5)
+
+
+@case("simulate/first-step-nan", 10, Refused(StateError, ("first_step",)))
+def _first_step_nan(tmp: Path):  # noqa: ANN202
+    return _simulate(first_step=math.nan)
+
+
+@case("simulate/max-step-string", 10, Refused(StateError, ("max_step",)))
+def _max_step_string(tmp: Path):  # noqa: ANN202
+    return _simulate(max_step="0.1")
+
+
+@case("simulate/t-eval-unsorted", 10, Refused(StateError, ("t_eval",)))
+def _t_eval_unsorted(tmp: Path):  # noqa: ANN202
+    return _simulate(t_eval=[0.0, 0.5, 0.2])
+
+
+@case("simulate/t-eval-1e8-times", 10, Refused(StateError, ("t_eval",)), time_ceiling=20.0)
+def _t_eval_huge(tmp: Path):  # noqa: ANN202
+    return _simulate(t_eval=np.linspace(0.0, 1.0, 10**8))
+
+
+@case("simulate/t-final-nan", 10, Refused(StateError, ("t_final",)))
+def _t_final_nan(tmp: Path):  # noqa: ANN202
+    return _simulate(t_final=math.nan)
+
+
+@case("simulate/q0-three-joints", 10, Refused(StateError, ("q0",)))
+def _q0_shape(tmp: Path):  # noqa: ANN202
+    return _simulate(q0=[0.1, 0.2, 0.3])
+
+
+@case("simulate/max-nfev-zero", 11, Refused(StateError, ("max_nfev",)))
+def _max_nfev_zero(tmp: Path):  # noqa: ANN202
+    return _simulate(max_nfev=0)
+
+
+@case("simulate/max-seconds-negative", 11, Refused(StateError, ("max_seconds",)))
+def _max_seconds_negative(tmp: Path):  # noqa: ANN202
+    return _simulate(max_seconds=-1.0)
+
+
+@case("simulate/damping-1e300", 11, Accepted(_stopped), time_ceiling=60.0)
+def _huge_damping(tmp: Path):  # noqa: ANN202
+    from twolink_pin import TwoLinkParameters, load_arm, simulate
+
+    arm = load_arm(TwoLinkParameters.paper("slender-rod"), damping=[1e300, 1e300])
+    return lambda: simulate(arm, [0.1, 0.2], [1.0, 0.0], 1.0, max_nfev=20000)
+
+
+@case("simulate/ode45-v0-1e5-work-limit", 11, Accepted(_stopped))
+def _ode45_fast_start(tmp: Path):  # noqa: ANN202
+    return _simulate(v0=[1e5, -1e5], method="matlab-ode45", max_nfev=20000)
+
+
+@case("simulate/cli-samples-1e9", 10)
+def _cli_samples(tmp: Path) -> CliCall:
+    return CliCall(("simulate", "paper", "--samples", "1000000000", "--out", str(tmp / "run.npz")),
+                   names=("samples",))
