@@ -92,6 +92,9 @@ def run_arm(name: str, *, quick: bool) -> dict[str, Any]:
         "reference_difference": float(np.max(np.abs(ours_ref - theirs_ref))),
         "at_target": best, "speedup": theirs["seconds"] / ours["seconds"] if ours and theirs else None,
     }
+    if ours and not theirs:  # MuJoCo's finest step still misses: its time there bounds the ratio from below
+        finest = min((r for r in runs if r["engine"] == "mujoco rollout"), key=lambda r: r["error"])
+        out["speedup_lower_bound"] = {"ratio": finest["seconds"] / ours["seconds"], "mujoco": finest}
     if ours is not None:
         tol = float(ours["setting"].split("=")[1])
         out["profile"] = profile_top(lambda: _ours(arm, q0[: b // 4], v0[: b // 4], tol, threads))

@@ -4,8 +4,10 @@ on the compiled kernels against the NumPy closed form (the same study otherwise)
 The paper's arm (I = 1 kg m^2), the first flip time of either link over an n x n grid
 of (q1, q2) starts at rest (n = 512 in the full run, 128 with --quick), 10 s of RK4 at
 dt = 0.01 s, on a local cluster of 2 workers, each run into a fresh store, end to end
-(cluster start and stop included).  The two maps must agree before any speed is
-reported: the same points flip, at times within 1e-9 s.
+(cluster start and stop included; the compute part, from the first chunk given to the
+workers to the last one stored, is reported beside it).  The two maps must agree
+before any speed is reported: the same points flip, at times within 1e-6 s (a 10^-4
+of a step: the kernels' last bits differ, and the motions are chaotic).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from twolink_pin.sweep import SweepStore, grid_study, run_study
 Q1_RANGE = (-1.5 * np.pi, 0.5 * np.pi)  # [rad], as benchmarks/sweep_overhead.py
 Q2_RANGE = (-np.pi, np.pi)  # [rad]
 T_FINAL, DT, WORKERS = 10.0, 0.01, 2
+FLIP_TIME_TOLERANCE = 1e-6  # [s]
 
 
 def run(*, quick: bool) -> dict[str, Any]:
@@ -33,14 +36,16 @@ def run(*, quick: bool) -> dict[str, Any]:
     axes = [f"q1={Q1_RANGE[0]!r}:{Q1_RANGE[1]!r}:{n}", f"q2={Q2_RANGE[0]!r}:{Q2_RANGE[1]!r}:{n}"]
     folder = Path(tempfile.mkdtemp(prefix="flip-map-bench-"))
     seconds: dict[str, float] = {}
+    compute: dict[str, float] = {}
     maps: dict[str, np.ndarray] = {}
     try:
         for backend in ("compiled", "closed-form"):
             study = grid_study(arm, axes, t_final=T_FINAL, dt=DT, keep=["flip_time"], backend=backend)
             path = folder / f"{backend}.zarr"
             start = time.perf_counter()
-            run_study(study, path, workers=WORKERS)
+            report = run_study(study, path, workers=WORKERS)
             seconds[backend] = time.perf_counter() - start
+            compute[backend] = report.seconds
             maps[backend] = SweepStore.open(path).read("flip_time")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -48,7 +53,9 @@ def run(*, quick: bool) -> dict[str, Any]:
     same_pattern = bool(np.array_equal(np.isnan(a), np.isnan(b)))
     both = ~np.isnan(a) & ~np.isnan(b)
     difference = float(np.max(np.abs(a[both] - b[both]))) if np.any(both) else 0.0
-    agree = same_pattern and difference <= 1e-9
+    agree = same_pattern and difference <= FLIP_TIME_TOLERANCE
     return {"grid": [n, n], "t_final": T_FINAL, "dt": DT, "workers": WORKERS, "seconds": seconds,
+            "compute_seconds": compute, "same_points_flip": same_pattern,
+            "compute_speedup": compute["closed-form"] / compute["compiled"] if agree else None,
             "motion_steps": n * n * round(T_FINAL / DT), "maps_agree": agree, "max_flip_time_difference_s": difference,
             "speedup": seconds["closed-form"] / seconds["compiled"] if agree else None}

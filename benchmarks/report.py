@@ -126,9 +126,12 @@ def markdown(results: dict[str, Any]) -> str:
         fm = sec["flip_map"]
         out += ["", f"## 6. Flip-time map {fm['grid'][0]} x {fm['grid'][1]}, {fm['t_final']:g} s, RK4 dt "
                 f"{fm['dt']:g} s, {fm['workers']} Dask workers, end to end", "",
-                "| backend | seconds | M motion-steps/s |", "| --- | ---: | ---: |"]
+                "| backend | seconds, end to end | M motion-steps/s | seconds, compute | M motion-steps/s |",
+                "| --- | ---: | ---: | ---: | ---: |"]
         for backend, secs in fm["seconds"].items():
-            out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} |")
+            comp = fm.get("compute_seconds", {}).get(backend)
+            row_cells = f"{comp:.3g} | {fm['motion_steps'] / comp / 1e6:.3g}" if comp else "— | —"
+            out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} | {row_cells} |")
         out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} (largest flip-time difference "
                 f"{fm['max_flip_time_difference_s']:.2g} s)."]
     for t in results["targets"]:

@@ -71,9 +71,19 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
                                   entry["profile"])
     out.append(entry)
     for arm in (sections.get("batch_work_precision") or {}).get("arms", []):
+        bound = arm.get("speedup_lower_bound")
+        bounded = bool(bound) and not arm.get("speedup")
         entry = _target(f"any-URDF batch ({arm['arm']} via Pinocchio), final-state error 1e-8, B = {arm['B']}, "
-                        f"{arm['t_final']:g} s: dop853 vs mujoco.rollout at its fastest RK4 step reaching it",
-                        3.0, arm.get("speedup"))
+                        f"{arm['t_final']:g} s: dop853 vs mujoco.rollout at its fastest RK4 step reaching it"
+                        + (" (a lower bound: no RK4 step timed reaches it)" if bounded else ""),
+                        3.0, arm.get("speedup") or (bound or {}).get("ratio"))
+        if bounded:
+            entry["lower_bound"] = True
+            finest = bound["mujoco"]
+            entry["why"] = (f"MuJoCo's finest step timed, {finest['setting']}, still errs by {finest['error']:.2g} and "
+                            f"takes {finest['seconds']:.3g} s; ours reaches 1e-8 in "
+                            f"{arm['at_target']['twolink simulate_batch']['seconds']:.3g} s, so the ratio at equal "
+                            f"error is at least {bound['ratio']:.3g}x.")
         if entry["met"] is not True:
             ours = arm["at_target"].get("twolink simulate_batch")
             theirs = arm["at_target"].get("mujoco rollout")
@@ -107,8 +117,19 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     entry = _target(f"flip-time map {'x'.join(map(str, fm['grid'])) if fm else '512x512'}, 10 s, RK4 dt 0.01, "
                     "2 workers: compiled vs NumPy closed form", 5.0, (fm or {}).get("speedup"))
     if entry["met"] is not True:
-        entry["why"] = _why_short(entry, "The end-to-end time includes starting and stopping the local Dask cluster "
-                                         "and the Zarr writes, which the kernels do not speed up.")
+        compute = (fm or {}).get("compute_seconds") or {}
+        if fm and fm.get("compute_speedup") and len(compute) == 2:
+            per_worker = {k: fm["motion_steps"] / v / fm["workers"] / 1e6 for k, v in compute.items()}
+            context = (f"The compute alone (chunks handed out to chunks stored) took {compute['compiled']:.3g} s "
+                       f"against {compute['closed-form']:.3g} s ({fm['compute_speedup']:.3g}x): "
+                       f"{per_worker['compiled']:.3g} against {per_worker['closed-form']:.3g} M motion-steps/s a "
+                       "worker, with the flip observer in the loop. The NumPy closed form over chunks of 4096 "
+                       "motions is not slow (its ~30 array operations a stage run over whole chunks); the scalar "
+                       "kernel's lead over it is what bounds the ratio, and cluster start, stop and stores add "
+                       "the rest.")
+        else:
+            context = "The maps were not measured or did not agree."
+        entry["why"] = _why_short(entry, context)
     out.append(entry)
     mem = sections.get("memory")
     peak = None if mem is None or "error" in mem else mem.get("peak_rss_mib")
