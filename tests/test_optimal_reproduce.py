@@ -40,3 +40,17 @@ def test_without_crocoddyl_the_section_says_it_was_skipped(tmp_path, monkeypatch
     monkeypatch.delitem(sys.modules, "twolink_pin.control.optimal.model", raising=False)
     text, data, files = optimal_motions.section(Context(out_dir=tmp_path))
     assert "Skipped" in text and "pip install 'twolink-pin[optimal]'" in text and files == []
+
+
+def test_the_replay_sentence_follows_convergence_and_numbers():
+    from types import SimpleNamespace
+
+    def row(label, converged, error):  # noqa: ANN001, ANN202
+        return SimpleNamespace(label=label, replay_error=error,
+                               result=SimpleNamespace(converged=converged, iterations=200 if not converged else 20))
+
+    both = optimal_motions.replay_sentence([row("none", True, 0.06), row("designed", True, 0.04)], 20)
+    assert "converged solutions (none, designed) end within 0.06" in both and "did not converge" not in both
+    mixed = optimal_motions.replay_sentence([row("none", True, 0.06), row("paper", False, 3.9)], 20)
+    assert "(none) end within 0.06" in mixed
+    assert "The paper solution did not converge in 200 iterations" in mixed and "ends 3.9 away" in mixed

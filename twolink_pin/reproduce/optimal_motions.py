@@ -10,6 +10,9 @@ task's quintic reference.  Every sentence of the section is made from those numb
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 from ..control.optimal import INSTALL, compare_springs, comparison_figure, swing_up
 from ..errors import DependencyError
 from .runs import Context, SectionResult, paper_arm
@@ -24,6 +27,23 @@ def verdict(saving: float) -> str:
     if saving >= 0:
         return f"they save {100 * saving:.0f} % of the effort"
     return f"they cost {1 - saving:.2g} times the effort"
+
+
+def replay_sentence(rows: Sequence[Any], step_ms: float) -> str:
+    """What the open-loop replays say: a converged solution follows the solver's own RK4
+    exactly, so its replay by the accurate integrator differs by that RK4's error; an
+    unconverged one is not yet a motion of the arm, and its distance is said apart."""
+    done = [r for r in rows if r.result.converged]
+    rest = [r for r in rows if not r.result.converged]
+    parts = []
+    if done:
+        parts.append(f"Replayed open loop by the accurate integrator, the converged solutions ("
+                     f"{', '.join(r.label for r in done)}) end within {max(r.replay_error for r in done):.2g} of the "
+                     f"solver's final state: the error of its RK4 at {step_ms:g} ms steps, which they follow exactly.")
+    for r in rest:
+        parts.append(f"The {r.label} solution did not converge in {r.result.iterations} iterations: its knots are "
+                     f"not yet a motion of the arm, and its replay ends {r.replay_error:.2g} away.")
+    return " ".join(parts)
 
 
 def section(ctx: Context) -> SectionResult:
@@ -58,9 +78,7 @@ def section(ctx: Context) -> SectionResult:
         f"(k = {designed.springs[0].stiffness:.3g}, {designed.springs[1].stiffness:.3g} N m/rad), "
         f"{verdict(comparison.saving('designed'))}, and the motor energy (positive work) goes from "
         f"{none.positive_work:.3g} J to {designed.positive_work:.3g} J. "
-        f"Each solution replayed open loop by the accurate integrator ends within "
-        f"{max(r.replay_error for r in comparison.rows):.1e} of the solver's final state (the RK4 error of its "
-        f"{1000 * SWING_UP_SECONDS / KNOTS:g} ms step).", "",
+        + replay_sentence(comparison.rows, 1000 * SWING_UP_SECONDS / KNOTS), "",
         "Figure: [optimal_swing_up.png](optimal_swing_up.png).", "",
     ]
     data = {"reading": reading, **comparison.to_dict(), "spring1_push_at_start_N_m": push,
