@@ -229,3 +229,21 @@ def test_each_verdict_follows_its_numbers(monkeypatch):
     slow["batch_work_precision"]["arms"][0]["speedup"] = 2.0
     verdicts = suite.targets(slow)
     assert verdicts[1]["met"] is False and "900 evaluations a motion" in verdicts[1]["why"]
+
+
+def test_a_lower_bound_verdict_follows_its_numbers(monkeypatch):
+    from twolink_pin.benchmarks import suite
+
+    monkeypatch.setattr(suite.throughput, "profile_batch", lambda backend: [])
+    sections = _sections()
+    arm = sections["batch_work_precision"]["arms"][0]
+    arm["speedup"] = None
+    arm["at_target"] = {"twolink simulate_batch": {"setting": "rtol=3e-11", "mean_nfev": 2113.0, "seconds": 6.4},
+                        "mujoco rollout": None}
+    for mujoco_seconds, met in ((64.0, True), (12.8, False)):
+        finest = {"setting": "dt=0.00025", "error": 1.4e-8, "seconds": mujoco_seconds}
+        arm["speedup_lower_bound"] = {"ratio": mujoco_seconds / 6.4, "mujoco": finest}
+        entry = suite.targets(sections)[1]
+        assert "lower bound" in entry["name"] and entry["ratio"] == pytest.approx(mujoco_seconds / 6.4)
+        assert entry["met"] is met
+        assert ("missed:" in entry["why"]) is (not met)

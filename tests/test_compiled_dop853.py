@@ -192,3 +192,13 @@ def test_matlab_ode45_stays_on_the_python_solver_where_the_kernel_cannot_follow(
     # a work limit below what the run needs: the Python solver stops it where the limit falls
     short = simulate(_arm(), [1.0, 0.5], [0, 0], 2.0, method="matlab-ode45", max_nfev=50)
     assert not short.success and short.nfev <= 51 and "max_nfev" in short.message
+
+
+def test_the_compiled_ode45_reports_bad_options_and_blow_ups_as_the_python_one() -> None:
+    arm = _arm()
+    for backend in ("scipy", "compiled"):
+        with pytest.raises(StateError) as info:
+            simulate(arm, [1.0, 0.5], [0, 0], 1.0, method="matlab-ode45", refine=0, backend=backend)
+        assert info.value.name == "refine", backend
+        with pytest.raises(SimulationError, match="matlab-ode45|non-finite"):
+            simulate(arm, [1.0, 0.5], [1e200, -1e200], 1.0, method="matlab-ode45", backend=backend)
