@@ -23,8 +23,8 @@ import numpy as np
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.sweep import SweepStore, grid_study, run_study
 
-Q1_RANGE = (-1.5 * np.pi, 0.5 * np.pi)  # [rad], as benchmarks/sweep_overhead.py
-Q2_RANGE = (-np.pi, np.pi)  # [rad]
+from .sweep_overhead import Q1_RANGE, Q2_RANGE  # [rad]: the map of docs/flip_map_paper.png
+
 T_FINAL, DT, WORKERS = 10.0, 0.01, 2
 FLIP_TIME_TOLERANCE = 1e-6  # [s]
 

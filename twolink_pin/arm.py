@@ -285,18 +285,14 @@ class Arm:
 
         ``a = ABA(q, v, tau - K (q - q0) - D v)``; ``tau`` [N m] defaults to zero.
         """
-        # The checks of _as_given and _check_result written out: users call this in their
-        # own loops, where each Python call costs about as much as the ABA (issue 11).
+        # The checks of _as_given and _check_result written out for good input: users call
+        # this in their own loops, where each Python call costs a tenth of the ABA (issue 11).
         shape = self._shape
         if not (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == shape):
             q = joint_vector(q, "q", self._joint_names)
         if not (type(v) is np.ndarray and v.dtype == np.float64 and v.shape == shape):
             v = joint_vector(v, "v", self._joint_names)
-        if self._has_springs:
-            tau_total = self._k_q0 - self._stiffness * q - self._damping * v if self._has_damping \
-                else self._k_q0 - self._stiffness * q
-        else:
-            tau_total = -self._damping * v if self._has_damping else np.zeros(shape)
+        tau_total = self._passive(q, v)
         if tau is not None:
             tau_total += self._as_given("tau", tau)
         a = pin.aba(self._model, self._data, q, v, tau_total).copy()

@@ -240,12 +240,9 @@ def _simulate_compiled_ode45(arm: Arm, x0: np.ndarray, t_final: float, times: np
     run needs more than ``max_nfev`` evaluations (the Python solver then stops it where
     the limit falls)."""
     from .compiled.ode45 import ode45_two_link
-    from .compiled.two_link import packed_parameters
+    from .compiled.two_link import packed_arm
 
-    p = arm.parameters
-    assert p is not None
-    packed = packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
-                               rest_angle=arm.rest_angles, damping=arm.damping)
+    packed = packed_arm(arm)
     try:
         result = ode45_two_link(packed, np.array([0.0, t_final]), x0[:4], rtol=metadata.rtol, atol=metadata.atol,
                                 **options)
@@ -272,7 +269,7 @@ def _simulate_compiled(arm: Arm, x0: np.ndarray, t_final: float, times: np.ndarr
     import warnings
 
     from .compiled.dop853 import DOP_NON_FINITE, DOP_TOO_SMALL_STEP, DOP_WORK_LIMIT, dop853_two_link
-    from .compiled.two_link import packed_parameters
+    from .compiled.two_link import packed_arm
 
     max_step = float(options.get("max_step", np.inf))
     first_step = options.get("first_step")
@@ -282,10 +279,7 @@ def _simulate_compiled(arm: Arm, x0: np.ndarray, t_final: float, times: np.ndarr
         warnings.warn(f"At least one element of `rtol` is too small. Setting `rtol = np.maximum(rtol, {floor})`.",
                       UserWarning, stacklevel=3)
         rtol = floor
-    p = arm.parameters
-    assert p is not None
-    packed = packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
-                               rest_angle=arm.rest_angles, damping=arm.damping)
+    packed = packed_arm(arm)
     run = dop853_two_link(packed, x0, t_final, times, rtol=rtol, atol=metadata.atol, max_step=max_step,
                           first_step=first_step, max_nfev=max_nfev)
     taken = run.samples.shape[0]

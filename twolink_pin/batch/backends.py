@@ -223,7 +223,7 @@ class CompiledBackend:
 
     def __init__(self, arm: Arm, threads: int | None = None) -> None:
         from ..compiled.batch import max_threads
-        from ..compiled.two_link import packed_parameters
+        from ..compiled.two_link import packed_arm
 
         p = arm.parameters
         if p is None or not arm.is_planar_two_link:
@@ -239,7 +239,7 @@ class CompiledBackend:
         self.params = p.replace(g=arm.gravity) if p.g != arm.gravity else p
         self._k = arm.stiffness.copy()
         self._rest = arm.rest_angles.copy()
-        self.packed = packed_parameters(self.params, stiffness=self._k, rest_angle=self._rest, damping=arm.damping)
+        self.packed = packed_arm(arm)
         self.has_damping = bool(np.any(arm.damping != 0.0))
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None = None) -> np.ndarray:

@@ -108,13 +108,17 @@ def _torques(arm: Arm, tau: ArrayLike | None, b_total: int) -> np.ndarray | None
     return arr
 
 
+def _seconds(name: str, x: object) -> float:
+    """``x`` [s] as a float: a real number (not a bool), finite and > 0."""
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(x) or x <= 0:
+        raise StateError(f"{name} must be a finite number of seconds > 0, got {x!r}", name=name, value=x)
+    return float(x)
+
+
 def _time_grid(t_final: float, dt: float, samples: int) -> _TimeGrid:
     """Check ``t_final`` [s], ``dt`` [s] and ``samples``: N = t_final / dt whole steps, S - 1 dividing N."""
-    for name, x in (("t_final", t_final), ("dt", dt)):
-        number = not isinstance(x, bool) and isinstance(x, (int, float, np.integer, np.floating))
-        if not number or not math.isfinite(x) or x <= 0:
-            raise StateError(f"{name} must be a finite number of seconds > 0, got {x!r}", name=name, value=x)
-    t_final, dt = float(t_final), float(dt)
+    t_final, dt = _seconds("t_final", t_final), _seconds("dt", dt)
     integer(samples, "samples", minimum=2)
     steps = round(t_final / dt)
     if steps < 1 or abs(steps * dt - t_final) > STEP_ROUNDING * t_final:
@@ -319,17 +323,14 @@ def _adaptive(arm: Arm, q_all: np.ndarray, v_all: np.ndarray, t_final: float, *,
     if observe is not None:
         raise StateError("method 'dop853' takes no observer (each motion has its own steps); use a fixed-step "
                          "method to observe every step", name="observe", value=observe)
-    number = not isinstance(t_final, bool) and isinstance(t_final, (int, float, np.integer, np.floating))
-    if not number or not math.isfinite(t_final) or t_final <= 0:
-        raise StateError(f"t_final must be a finite number of seconds > 0, got {t_final!r}", name="t_final",
-                         value=t_final)
+    t_final = _seconds("t_final", t_final)
     integer(samples, "samples", minimum=2)
     rtol = positive(1e-10 if rtol is None else rtol, "rtol")
     atol = positive(1e-12 if atol is None else atol, "atol")
     rtol = max(float(rtol), 100 * float(np.finfo(float).eps))  # SciPy's floor
     check_output_memory(samples, q_all.shape[0], arm.nv)
     torque = _torques(arm, tau, q_all.shape[0])
-    return simulate_adaptive(arm, q_all, v_all, torque, float(t_final), int(samples), rtol=float(rtol),
+    return simulate_adaptive(arm, q_all, v_all, torque, t_final, int(samples), rtol=float(rtol),
                              atol=float(atol), backend=backend, threads=threads,
                              max_nfev=integer(max_nfev, "max_nfev", minimum=1))
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import NamedTuple
 
 import numba
@@ -37,6 +37,19 @@ __all__ = ["BATCH_METHODS", "BatchSamples", "batch_accelerations", "integrate", 
 #: One parallel kernel at a time: every launch already takes the threads it is given, and
 #: not every numba threading layer takes launches from two Python threads at once.
 _PARALLEL = threading.Lock()
+
+
+@contextlib.contextmanager
+def parallel_threads(threads: int) -> Iterator[None]:
+    """Inside: this process's one parallel kernel launch (:data:`_PARALLEL`), on ``threads``
+    threads (at most :func:`max_threads`); numba's thread count is restored after."""
+    with _PARALLEL:
+        previous = numba.get_num_threads()
+        numba.set_num_threads(max(1, min(int(threads), max_threads())))
+        try:
+            yield
+        finally:
+            numba.set_num_threads(previous)
 
 
 def max_threads() -> int:
@@ -167,19 +180,12 @@ def integrate(
     out = (q, v, energy, ledgers, finite)
     kernel = integrate_batch_parallel if threads > 1 and b > 1 else integrate_batch
     rows = b if rows is None else max(1, int(rows))
-    previous = numba.get_num_threads()
-    with _PARALLEL if kernel is integrate_batch_parallel else contextlib.nullcontext():
-        if kernel is integrate_batch_parallel:
-            numba.set_num_threads(min(int(threads), max_threads()))
-        try:
-            for start in range(0, b, rows):
-                stop = min(b, start + rows)
-                kernel(start, stop, c, run, q0, v0, torque, observer, out)
-                if done is not None:
-                    done(stop - start)
-        finally:
-            if kernel is integrate_batch_parallel:
-                numba.set_num_threads(previous)
+    with parallel_threads(threads) if kernel is integrate_batch_parallel else contextlib.nullcontext():
+        for start in range(0, b, rows):
+            stop = min(b, start + rows)
+            kernel(start, stop, c, run, q0, v0, torque, observer, out)
+            if done is not None:
+                done(stop - start)
     return BatchSamples(q, v, energy, ledgers[0], ledgers[1], finite)
 
 

@@ -96,9 +96,7 @@ def dop853_batch(
     """:func:`dop853_two_link` for each motion of ``x0 (B, 6)`` on ``threads`` threads:
     ``(samples (S, B, 6), status (B,), t_stop (B,) [s], nfev (B,))``, NaN samples after a
     motion stopped."""
-    import numba
-
-    from .batch import _PARALLEL, max_threads
+    from .batch import parallel_threads
     from .two_link import dop853_batch_parallel
 
     b_total = x0.shape[0]
@@ -106,14 +104,9 @@ def dop853_batch(
     status = np.zeros(b_total, dtype=np.int64)
     t_stop = np.zeros(b_total)
     nfev = np.zeros(b_total, dtype=np.int64)
-    with _PARALLEL:
-        previous = numba.get_num_threads()
-        numba.set_num_threads(max(1, min(int(threads), max_threads())))
-        try:
-            dop853_batch_parallel(np.asarray(packed, dtype=np.float64), np.ascontiguousarray(x0, dtype=np.float64),
-                                  float(t_final), float(rtol), float(atol), float(max_step),
-                                  np.ascontiguousarray(times, dtype=np.float64), int(max_nfev),
-                                  _A, _B, _C, _E3, _E5, _A_EXTRA, _C_EXTRA, _D, samples, status, t_stop, nfev)
-        finally:
-            numba.set_num_threads(previous)
+    with parallel_threads(threads):
+        dop853_batch_parallel(np.asarray(packed, dtype=np.float64), np.ascontiguousarray(x0, dtype=np.float64),
+                              float(t_final), float(rtol), float(atol), float(max_step),
+                              np.ascontiguousarray(times, dtype=np.float64), int(max_nfev),
+                              _A, _B, _C, _E3, _E5, _A_EXTRA, _C_EXTRA, _D, samples, status, t_stop, nfev)
     return samples, status, t_stop, nfev

@@ -12,6 +12,7 @@ a stale copy of the derivative after an edit here.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -20,8 +21,20 @@ from numpy.typing import ArrayLike, NDArray
 from ..closed_form import derivative_constants
 from ..parameters import TwoLinkParameters
 
+if TYPE_CHECKING:
+    from ..arm import Arm
+
 #: Length of :func:`packed_parameters` (the layout of ``derivative_constants``).
 N_PACKED = 11
+
+
+def packed_arm(arm: Arm) -> NDArray[np.float64]:
+    """:func:`packed_parameters` of a planar two-link :class:`~twolink_pin.arm.Arm`: its
+    parameters at the arm's gravity, with its springs, rest angles and damping."""
+    p = arm.parameters
+    assert p is not None, "callers check arm.is_planar_two_link"
+    return packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
+                             rest_angle=arm.rest_angles, damping=arm.damping)
 
 
 def packed_parameters(

@@ -20,26 +20,17 @@ from pathlib import Path
 from typing import Any
 
 from tests.hostile.corpus import Accepted, CliCall, Refused, Warned, case
+from tests.urdf_edits import JOINT2_END as _JOINT2_END
+from tests.urdf_edits import gazebo as _gazebo
+from tests.urdf_edits import paper as _paper
+from tests.urdf_edits import revolute as _revolute
+from tests.urdf_edits import swap as _swap
 from twolink_pin.errors import URDFError, URDFWarning
 
 Thunk = Callable[[], Any]
 
 _INERTIAL = ('<inertial><origin xyz="0.5 0 0"/><mass value="1"/>'
              '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>')
-
-
-def _paper() -> str:
-    """The paper's two-link arm as the URDF writer writes it."""
-    from twolink_pin import TwoLinkParameters
-    from twolink_pin.urdf_writer import twolink_urdf
-
-    return twolink_urdf(TwoLinkParameters.paper())
-
-
-def _swap(old: str, new: str, text: str | None = None) -> str:
-    text = _paper() if text is None else text
-    assert old in text, old
-    return text.replace(old, new, 1)
 
 
 def _chain(n: int, joint_type: str = "continuous") -> str:
@@ -392,17 +383,6 @@ def _cli_erd2(tmp: Path) -> CliCall:
 
 
 # ---------------------------------------------------------------- 8: silently accepted
-_JOINT2_END = '<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"'
-
-
-def _gazebo(*blocks: str) -> str:
-    return _swap("</robot>", "".join(blocks) + "</robot>")
-
-
-def _revolute(lower: str, upper: str) -> str:
-    text = _swap('<joint name="joint2" type="continuous">', '<joint name="joint2" type="revolute">')
-    return _swap(_JOINT2_END, f'<axis xyz="0.0 0.0 1.0" />\n    <limit lower="{lower}" upper="{upper}" effort="1" '
-                              'velocity="1"/>\n  </joint>\n  <joint name="tip_joint"', text)
 
 
 _SILENT: dict[str, tuple[Callable[[], str], tuple[str, ...]]] = {
