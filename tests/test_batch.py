@@ -13,6 +13,8 @@ from twolink_pin import BatchTrajectory, Spring, StateError, TwoLinkParameters, 
 from twolink_pin.batch import INTEGRATORS, ClosedFormBackend, PinocchioBackend, chunk_rows
 from twolink_pin.simulation import simulate
 
+from .urdf_edits import swap
+
 BACKENDS = ("compiled", "closed-form", "pinocchio")
 SPRINGS = (Spring(40.0, math.pi / 2.0), Spring(15.0, 0.3))  # [N m/rad], [rad]
 DAMPING = (0.2, 0.05)  # [N m s/rad]
@@ -251,8 +253,12 @@ def test_bad_arguments_raise_state_errors_naming_them(spring_arm, kwargs, match)
         simulate_batch(spring_arm, q0, v0, t_final, **args)
 
 
-def test_closed_form_backend_refuses_a_urdf_arm(spring_arm):
+def test_closed_form_backend_refuses_an_arm_that_is_not_the_planar_chain(spring_arm):
     urdf_arm = load_arm(spring_arm.urdf)
-    assert urdf_arm.parameters is None
-    with pytest.raises(StateError, match=r"backend 'closed-form' needs an arm built from TwoLinkParameters"):
-        simulate_batch(urdf_arm, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")
+    assert urdf_arm.parameters is None and urdf_arm.is_planar_two_link  # the URDF of the same arm runs it
+    simulate_batch(urdf_arm, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")
+    spatial = load_arm(swap('<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"',
+                            '<axis xyz="0.0 1.0 0.0" />\n  </joint>\n  <joint name="tip_joint"'))
+    with pytest.raises(StateError, match=r"backend 'closed-form' needs the planar two-link chain; <URDF text> takes "
+                                         r"pinocchio: joint 'joint2''s axis is not parallel to joint 'joint1''s"):
+        simulate_batch(spatial, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")

@@ -15,10 +15,11 @@ import pytest
 from twolink_pin import Spring, StateError, TwoLinkParameters, closed_form, load_arm, simulate_batch
 from twolink_pin.batch import INTEGRATORS, CompiledBackend, StepObserver
 from twolink_pin.compiled.batch import batch_accelerations, integrate
-from twolink_pin.compiled.two_link import derivative, packed_parameters
+from twolink_pin.compiled.two_link import derivative, packed_arm, packed_parameters
 from twolink_pin.simulation import simulate
 
 from .conftest import random_parameters, random_springs
+from .urdf_edits import JOINT2_END, swap
 
 METHODS = sorted(INTEGRATORS)
 
@@ -53,8 +54,10 @@ def test_the_acceleration_kernel_is_the_closed_form_and_pinocchio(rng):
         scale = max(1.0, float(np.max(np.abs(reference))))
         assert np.max(np.abs(driven - reference)) < 1e-12 * scale
         assert np.max(np.abs(driven - aba)) < 1e-11 * scale
-        backend = CompiledBackend(arm, threads=1)
-        np.testing.assert_array_equal(backend.acceleration(q, v, tau), driven)
+        backend = CompiledBackend(arm, threads=1)  # the constants of the model Pinocchio holds:
+        # those of the parameters but where its merge of a massless link moved a centre of mass by an ulp
+        np.testing.assert_array_equal(backend.acceleration(q, v, tau), batch_accelerations(packed_arm(arm), q, v, tau))
+        assert np.max(np.abs(backend.acceleration(q, v, tau) - driven)) < 1e-12 * scale
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -184,7 +187,7 @@ def test_the_python_wrapper_keeps_the_kernel_contract():
     assert not out.dissipated.any() and not out.work.any()  # no damping, no torque: no ledger
     with pytest.raises(StateError, match="unknown method 'rk45'"):
         integrate(c, q0, q0, method="rk45", steps=4, stride=2, t_final=0.004)
-    with pytest.raises(StateError, match=r"packed constants must have shape \(11,\)"):
+    with pytest.raises(StateError, match=r"packed constants must have shape \(16,\)"):
         integrate(c[:5], q0, q0, method="rk4", steps=4, stride=2, t_final=0.004)
     with pytest.raises(StateError, match=r"v0 must have shape \(2, 2\)"):
         integrate(c, q0, np.zeros((3, 2)), method="rk4", steps=4, stride=2, t_final=0.004)
@@ -201,13 +204,16 @@ def test_progress_bar_on_the_compiled_path(capsys):
 def test_errors_name_what_the_compiled_backend_cannot_do():
     arm = load_arm(TwoLinkParameters.paper())
     q0 = np.zeros((2, 2))
-    with pytest.raises(StateError, match="backend 'compiled' cannot run this batch: .* is not the planar two-link arm"):
-        simulate_batch(load_arm(arm.urdf), q0, q0, 0.01, dt=1e-3, backend="compiled")
+    spatial = load_arm(swap(JOINT2_END, JOINT2_END.replace("0.0 0.0 1.0", "1.0 0.0 0.0")))
+    with pytest.raises(StateError, match="backend 'compiled' cannot run this batch: <URDF text> takes pinocchio: "
+                                         "joint 'joint2''s axis is not parallel"):
+        simulate_batch(spatial, q0, q0, 0.01, dt=1e-3, backend="compiled")
     with pytest.raises(StateError, match="it runs no Python per step: an observer must be a StepObserver"):
         simulate_batch(arm, q0, q0, 0.01, dt=1e-3, backend="compiled", observe=lambda t, q, v, sl: None)
     with pytest.raises(StateError, match=r"tau must be None or torques \[N m\] of shape \(nv,\) or \(B, nv\)"):
         simulate_batch(arm, q0, q0, 0.01, dt=1e-3, tau=np.zeros(3))
     with pytest.raises(StateError, match=r"tau has non-finite entries in 1 row\(s\), first row 1"):
         simulate_batch(arm, q0, q0, 0.01, dt=1e-3, tau=[[0.0, 0.0], [math.inf, 0.0]])
-    with pytest.raises(StateError, match="backend 'compiled' needs an arm built from TwoLinkParameters"):
-        CompiledBackend(load_arm(arm.urdf))
+    with pytest.raises(StateError, match="backend 'compiled' needs the planar two-link chain; <URDF text> takes "
+                                         "pinocchio"):
+        CompiledBackend(spatial)

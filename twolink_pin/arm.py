@@ -28,6 +28,7 @@ from .energy import Energy
 from .errors import ParameterError, StateError
 from .parameters import Spring, TwoLinkParameters
 from .passive import resolve_damping, resolve_gravity, resolve_springs
+from .planar import PlanarTwoLink, recognise
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,10 @@ class Arm:
         gravity: Magnitude of gravity along world -z [m/s^2].
         urdf: The URDF text the arm was built from (as given, before any override).
         parameters: The :class:`TwoLinkParameters` the arm was built from, or ``None``
-            when it came from a URDF (then it is not known to be the planar two-link arm).
+            when it came from a URDF.
+        planar: The constants of the planar two-link chain when the model is one
+            (:mod:`twolink_pin.planar`, proven against Pinocchio at load), else ``None``.
+        fast_path: Which path the arm's simulations take, and why.
         source: Where the arm came from (a path, ``"erd:NAME"``, ``"<parameters>"`` ...).
     """
 
@@ -105,6 +109,7 @@ class Arm:
         self._source = source
         self._parameters = parameters
         self._package_dirs = tuple(package_dirs)
+        self._planar, self._fast_path = recognise(model, self._stiffness, self._rest, self._damping)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -188,9 +193,23 @@ class Arm:
         return self._package_dirs
 
     @property
+    def planar(self) -> PlanarTwoLink | None:
+        """The constants of the planar two-link chain the model is (:mod:`twolink_pin.planar`),
+        derived from the model and proven against Pinocchio's ABA when the arm was built;
+        ``None`` when the model is not that chain (the compiled kernels then do not apply)."""
+        return self._planar
+
+    @property
+    def fast_path(self) -> str:
+        """Which path the arm's simulations take and why, e.g. ``"compiled: planar two-link
+        chain"`` or ``"pinocchio: 6 moving joints, not two"``."""
+        return self._fast_path
+
+    @property
     def is_planar_two_link(self) -> bool:
-        """True when the arm was built from :class:`TwoLinkParameters` (closed form applies)."""
-        return self._parameters is not None
+        """True when the model is the planar two-link chain (:attr:`planar` is not ``None``),
+        wherever the arm came from: the compiled kernels apply."""
+        return self._planar is not None
 
     def __repr__(self) -> str:
         return (

@@ -25,7 +25,6 @@ Angles are [rad], velocities [rad/s], torques [N m], energies [J].
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -34,6 +33,7 @@ from numpy.typing import ArrayLike
 from .checks import FloatArray
 from .energy import Energy
 from .parameters import TwoLinkParameters
+from .planar import PlanarTwoLink, accelerations
 
 
 def _pair(x: ArrayLike | None, default: float = 0.0) -> FloatArray:
@@ -192,25 +192,6 @@ def joint_positions(p: TwoLinkParameters, q: ArrayLike) -> FloatArray:
     return out
 
 
-def derivative_constants(
-    p: TwoLinkParameters,
-    *,
-    stiffness: ArrayLike | None = None,
-    rest_angle: ArrayLike | None = None,
-    damping: ArrayLike | None = None,
-) -> tuple[float, ...]:
-    """The constants of :func:`state_derivative`: ``(m11_0, a, b, g1, g2, k1, k2, q01, q02,
-    d1, d2)`` with ``M11 = m11_0 + 2 a cos q2``, ``M12 = b + a cos q2``, ``M22 = b`` [kg m^2],
-    ``G = (g1 cos q1 + g2 cos(q1 + q2), g2 cos(q1 + q2))`` [N m], springs and damping."""
-    k1, k2 = (float(x) for x in _pair(stiffness))
-    r1, r2 = (float(x) for x in _pair(rest_angle))
-    d1, d2 = (float(x) for x in _pair(damping))
-    a, b = p.m2 * p.l1 * p.lc2, p.m2 * p.lc2**2 + p.I2
-    m11_0 = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2
-    g1, g2 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g, p.m2 * p.lc2 * p.g
-    return (m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2)
-
-
 def state_derivative(
     p: TwoLinkParameters,
     *,
@@ -220,23 +201,16 @@ def state_derivative(
 ) -> Callable[[float, FloatArray], FloatArray]:
     """``f(t, x) -> dx/dt`` for the state ``x = [q1, q2, q1', q2']`` of the free arm.
 
-    The same equations as :func:`forward_dynamics`, written on Python floats for one
-    state at a time: an ODE solver that calls it once per stage pays about a tenth of
-    the NumPy call overhead.  Units as :func:`forward_dynamics`.
+    The equations of :func:`forward_dynamics` in the general form of
+    :mod:`twolink_pin.planar` (:func:`~twolink_pin.planar.accelerations`, the operations of
+    the compiled kernels) on Python floats, one state at a time: an ODE solver that calls
+    it once per stage pays about a tenth of the NumPy call overhead.  Units as
+    :func:`forward_dynamics`.
     """
-    m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2 = derivative_constants(
-        p, stiffness=stiffness, rest_angle=rest_angle, damping=damping)
-    cos, sin = math.cos, math.sin
+    c = PlanarTwoLink.from_parameters(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping)
 
     def f(_t: float, x: FloatArray) -> FloatArray:
         q1, q2, v1, v2 = float(x[0]), float(x[1]), float(x[2]), float(x[3])
-        c2 = cos(q2)
-        h = a * sin(q2)
-        m11, m12 = m11_0 + 2.0 * a * c2, b + a * c2
-        g12 = g2 * cos(q1 + q2)
-        rhs1 = h * (2.0 * v1 * v2 + v2 * v2) - g1 * cos(q1) - g12 - k1 * (q1 - r1) - d1 * v1
-        rhs2 = -h * v1 * v1 - g12 - k2 * (q2 - r2) - d2 * v2
-        det = m11 * b - m12 * m12
-        return np.array([v1, v2, (b * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det])
+        return np.array([v1, v2, *accelerations(c, q1, q2, v1, v2)])
 
     return f

@@ -145,7 +145,8 @@ def simulate(
             with ``success=False``, a message and the samples reached so far.
         max_seconds: Wall-time limit [s] with the same effect (default: none).
         backend: ``"scipy"`` (the solver's Python loop on Pinocchio's ABA),
-            ``"compiled"`` (a numba kernel on the closed form, for the planar two-link arm
+            ``"compiled"`` (a numba kernel on the closed form, for the planar two-link chain
+            (``arm.is_planar_two_link``, wherever the arm came from)
             without ``torque`` or ``max_seconds``: SciPy's DOP853 step for step,
             :mod:`twolink_pin.compiled.dop853`, options ``max_step``/``first_step``; or
             MATLAB's ode45 step for step for an undamped arm, :mod:`twolink_pin.compiled.ode45`,
@@ -216,7 +217,7 @@ def _compiled_applies(backend: str, arm: Arm, method_name: str, torque: TorqueFu
     ode45 = method_name == MATLAB_ODE45
     allowed = _COMPILED_ODE45_OPTIONS if ode45 else _COMPILED_OPTIONS
     reasons = [why for why, bad in (
-        (f"{arm.source} is not the planar two-link arm built from TwoLinkParameters", not arm.is_planar_two_link),
+        (f"{arm.source} takes {arm.fast_path}", not arm.is_planar_two_link),
         (f"method {method_name!r} is not 'DOP853' or 'matlab-ode45'", method_name not in ("DOP853", MATLAB_ODE45)),
         ("an input torque is given", torque is not None),
         ("max_seconds is given", max_seconds is not None),

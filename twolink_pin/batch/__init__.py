@@ -1,8 +1,8 @@
 """Many motions of one arm at once: fixed-step integration over a batch of states.
 
 :func:`simulate_batch` integrates ``B`` motions with a fixed-step method of
-:data:`INTEGRATORS` on one of three backends (for the planar two-link arm the compiled
-kernels, or its NumPy closed form; Pinocchio's parallel ABA for any arm) and returns a
+:data:`INTEGRATORS` on one of three backends (for the planar two-link chain the compiled
+kernels, whole or one evaluation per stage; Pinocchio's parallel ABA for any arm) and returns a
 :class:`BatchTrajectory`.  :class:`StepObserver` records flip times and peak velocities,
 inside the compiled loop where that backend runs.
 """

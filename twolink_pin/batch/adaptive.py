@@ -11,7 +11,7 @@ still running; a motion that reaches ``t_final``, fails or blows up leaves the b
 Samples come from each step's 7th-order dense output (3 more evaluations on the rows
 with a sample in the step), or the step's end where a sample time falls on it.
 
-The tableau is SciPy's own (``scipy.integrate._ivp.dop853_coefficients``).
+The tableau is SciPy's own (:data:`twolink_pin.tableaus.DOP853`).
 """
 
 from __future__ import annotations
@@ -21,22 +21,16 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _coefficients
 
 from ..arm import Arm
 from ..energy import Energy
 from ..errors import StateError
+from ..tableaus import DOP853, DOP853_STAGES
 from .result import BatchTrajectory
 
-_STAGES = _coefficients.N_STAGES  # 12
-_A = _coefficients.A[:_STAGES, :_STAGES]
-_B = _coefficients.B
-_C = _coefficients.C
-_E3 = _coefficients.E3
-_E5 = _coefficients.E5
-_A_EXTRA = _coefficients.A[_STAGES + 1 :]
-_C_EXTRA = _coefficients.C[_STAGES + 1 :]
-_D = _coefficients.D
+_STAGES = DOP853_STAGES  # 12
+_A, _B, _E3, _E5, _A_EXTRA, _C_EXTRA, _D = DOP853.a, DOP853.b, DOP853.e3, DOP853.e5, DOP853.a_extra, \
+    DOP853.c_extra, DOP853.dense
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0  # SciPy's
 _EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
 

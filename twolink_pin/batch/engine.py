@@ -214,11 +214,12 @@ def simulate_batch(
             loops, not between them); with an observer, or below
             :data:`~twolink_pin.batch.backends.CLOSED_FORM_MIN_ROWS_PER_THREAD` (8192)
             motions a thread, one thread.
-        backend: ``"compiled"`` (the planar two-link arm only: numba kernels that
+        backend: ``"compiled"`` (the planar two-link chain only: numba kernels that
             integrate each motion whole, no Python per step; ``observe`` must be
             ``None`` or a :class:`~twolink_pin.batch.observers.StepObserver` of the whole
             batch, which the kernel runs in its loop), ``"closed-form"`` (the planar
-            two-link arm only, NumPy, the readable reference), ``"pinocchio"`` (any arm,
+            two-link chain only: its compiled derivative called per stage, for any
+            observer), ``"pinocchio"`` (any arm,
             ``pin.abaInParallel``) or ``"auto"``: compiled when ``arm.is_planar_two_link``
             and the observer allows it, else the closed form for that arm, else
             Pinocchio.  The three agree to rounding.  The first compiled call on a

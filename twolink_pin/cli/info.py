@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
             "gravity": arm.gravity,
             "total_mass": arm.total_mass(),
             "tip_frame": arm.tip_frame,
+            "fast_path": arm.fast_path,
             "root_link": root,
             "undeclared_world_link": implicit_world,
             "welded_mass": welded_mass,
@@ -66,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"joints      {arm.nv}  (tip frame: {arm.tip_frame})")
     print(f"gravity     {arm.gravity:g} m/s^2 along world -z")
     print(f"total mass  {arm.total_mass():.6g} kg")
+    print(f"fast path   {arm.fast_path}")
     if implicit_world:
         print(f"root link   {root} (not declared in the URDF: taken as the fixed world frame)")
     else:

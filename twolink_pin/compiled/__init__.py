@@ -1,7 +1,7 @@
-"""Compiled kernels (numba) for the planar two-link arm, where Python is the bottleneck.
+"""Compiled kernels (numba) for the planar two-link chain, where Python is the bottleneck.
 
-Each kernel has a readable reference it is tested against: the NumPy closed form
-(:mod:`twolink_pin.closed_form`) and the Python solvers (:mod:`twolink_pin.matlab`).
+Each kernel has a readable reference it is tested against: the equations of
+:mod:`twolink_pin.planar` (and the closed form of :mod:`twolink_pin.closed_form`) and the Python solvers (:mod:`twolink_pin.matlab`).
 Kernels are compiled on first use and cached on disk (``cache=True``), so only the
 first run on a machine pays the compilation (a few seconds per kernel).
 """

@@ -21,18 +21,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import StateError
+from ..planar import INDEX, PlanarTwoLink
 from .two_link import (
     BATCH_METHODS,
     N_PACKED,
     OBSERVER_COLUMNS,
     OBSERVER_LAYOUT,
     accelerations,
+    energy_rows,
     integrate_batch,
     integrate_batch_parallel,
 )
 
-__all__ = ["BATCH_METHODS", "BatchSamples", "batch_accelerations", "integrate", "max_threads", "pack_observer",
-           "unpack_observer", "warm_up"]
+__all__ = ["BATCH_METHODS", "BatchSamples", "batch_accelerations", "batch_energies", "integrate", "max_threads",
+           "pack_observer", "unpack_observer", "warm_up"]
 
 #: One parallel kernel at a time: every launch already takes the threads it is given, and
 #: not every numba threading layer takes launches from two Python threads at once.
@@ -68,7 +70,7 @@ def _float_rows(x: ArrayLike, name: str, rows: int | None = None) -> np.ndarray:
 def _packed(packed: ArrayLike) -> np.ndarray:
     c = np.ascontiguousarray(packed, dtype=np.float64)
     if c.shape != (N_PACKED,):
-        raise StateError(f"packed constants must have shape ({N_PACKED},) (packed_parameters), got {c.shape}",
+        raise StateError(f"packed constants must have shape ({N_PACKED},) (PlanarTwoLink.packed), got {c.shape}",
                          name="packed", value=c.shape)
     return c
 
@@ -85,6 +87,16 @@ def batch_accelerations(packed: ArrayLike, q: ArrayLike, v: ArrayLike, tau: Arra
     v = _float_rows(v, "v", q.shape[0])
     out = np.empty_like(q)
     accelerations(_packed(packed), q, v, _torque(tau, q.shape[0]), out)
+    return out
+
+
+def batch_energies(packed: ArrayLike, q: ArrayLike, v: ArrayLike) -> np.ndarray:
+    """Kinetic, gravity, spring and total energy [J], ``(4, b)``, of the states ``q, v (b, 2)``
+    of the arm of ``packed``."""
+    q = _float_rows(q, "q")
+    v = _float_rows(v, "v", q.shape[0])
+    out = np.empty((4, q.shape[0]))
+    energy_rows(_packed(packed), q, v, out)
     return out
 
 
@@ -152,7 +164,7 @@ def integrate(
         threads: Threads of the parallel kernel (1: the serial kernel, no thread pool).
         rows: Motions per kernel call (default: all); ``done(rows_done)`` is called after each.
 
-    The dissipated energy is written when the arm has damping (``packed[9:11]``), the
+    The dissipated energy is written when the arm has damping (``d1``, ``d2``), the
     work when ``tau`` is given (else those rows stay zeros never touched);
     ``S = steps / stride + 1``.
     """
@@ -165,7 +177,7 @@ def integrate(
     v0 = _float_rows(v0, "v0", b)
     torque = _torque(tau, b)
     samples = steps // stride + 1
-    dissipating = bool(c[9] != 0.0 or c[10] != 0.0)
+    dissipating = bool(c[INDEX["d1"]] != 0.0 or c[INDEX["d2"]] != 0.0)
     q = np.empty((samples, b, 2))
     v = np.empty((samples, b, 2))
     energy = np.empty((4, samples, b))
@@ -192,7 +204,7 @@ def integrate(
 def warm_up(threads: int = 1) -> None:
     """Load (or on a machine's first run, compile) the kernel that ``threads`` threads
     use, with a motion of one step: a Dask worker calls it before the timing starts."""
-    c = np.zeros(N_PACKED)
-    c[0], c[2] = 2.0, 1.0  # a regular mass matrix
+    c = PlanarTwoLink(m11_0=2.0, a=0.0, b=1.0, delta=0.0, s=1.0, g1=0.0, phi1=0.0, g2=0.0, phi2=0.0, V0=0.0,
+                      k1=0.0, k2=0.0, r1=0.0, r2=0.0, d1=0.0, d2=0.0).packed()  # a regular mass matrix
     state = np.zeros((2, 2))
     integrate(c, state, state, method="rk4", steps=1, stride=1, t_final=1e-3, threads=threads)

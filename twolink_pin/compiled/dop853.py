@@ -3,8 +3,8 @@ step for step (initial step, step-size control, error norm, dense output), on th
 6-entry state of :func:`twolink_pin.simulation.simulate` with the right-hand side of
 :mod:`.two_link`.  ``simulate`` uses it for the two-link arm without an input torque.
 
-The tableau is SciPy's own (``scipy.integrate._ivp.dop853_coefficients``, the numbers
-of Hairer's DOP853), passed to the kernel.  The sums run in a fixed order where NumPy
+The tableau is SciPy's own (:data:`twolink_pin.tableaus.DOP853`, the numbers of
+Hairer's DOP853), passed to the kernel.  The sums run in a fixed order where NumPy
 calls BLAS, so results equal SciPy's to rounding, not bit for bit.
 """
 
@@ -13,19 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _coefficients
 
-from .two_link import DOP_FINISHED, DOP_NON_FINITE, DOP_TOO_SMALL_STEP, DOP_WORK_LIMIT, dop853_kernel
-
-_STAGES = _coefficients.N_STAGES
-_A = np.ascontiguousarray(_coefficients.A, dtype=np.float64)
-_B = np.ascontiguousarray(_coefficients.B, dtype=np.float64)
-_C = np.ascontiguousarray(_coefficients.C, dtype=np.float64)
-_E3 = np.ascontiguousarray(_coefficients.E3, dtype=np.float64)
-_E5 = np.ascontiguousarray(_coefficients.E5, dtype=np.float64)
-_A_EXTRA = np.ascontiguousarray(_coefficients.A[_STAGES + 1 :], dtype=np.float64)
-_C_EXTRA = np.ascontiguousarray(_coefficients.C[_STAGES + 1 :], dtype=np.float64)
-_D = np.ascontiguousarray(_coefficients.D, dtype=np.float64)
+from ..tableaus import DOP853
+from .two_link import DOP_FINISHED, DOP_NON_FINITE, DOP_TOO_SMALL_STEP, DOP_WORK_LIMIT, DOP853Settings, dop853_kernel
 
 __all__ = ["DOP853Run", "dop853_two_link", "DOP_FINISHED", "DOP_NON_FINITE", "DOP_TOO_SMALL_STEP", "DOP_WORK_LIMIT"]
 
@@ -72,11 +62,11 @@ def dop853_two_link(
     [0, t_final] [s], ``max_step`` > 0 [s], ``first_step`` in (0, t_final] [s] or
     ``None`` for SciPy's initial-step selection.
     """
+    settings = DOP853Settings(t_bound=float(t_final), rtol=float(rtol), atol=float(atol), max_step=float(max_step),
+                              first_step=-1.0 if first_step is None else float(first_step), max_nfev=int(max_nfev))
     samples, taken, nfev, status, t_status, x_status, f_status = dop853_kernel(
-        np.asarray(packed, dtype=np.float64), np.asarray(y0, dtype=np.float64).copy(), float(t_final),
-        float(rtol), float(atol), float(max_step), -1.0 if first_step is None else float(first_step),
-        np.ascontiguousarray(times, dtype=np.float64), int(max_nfev),
-        _A, _B, _C, _E3, _E5, _A_EXTRA, _C_EXTRA, _D)
+        np.asarray(packed, dtype=np.float64), np.asarray(y0, dtype=np.float64).copy(),
+        np.ascontiguousarray(times, dtype=np.float64), settings, DOP853)
     return DOP853Run(samples=samples[:taken], nfev=int(nfev), status=int(status), t_status=float(t_status),
                      x_status=x_status, f_status=f_status)
 
@@ -105,8 +95,9 @@ def dop853_batch(
     t_stop = np.zeros(b_total)
     nfev = np.zeros(b_total, dtype=np.int64)
     with parallel_threads(threads):
+        settings = DOP853Settings(t_bound=float(t_final), rtol=float(rtol), atol=float(atol),
+                                  max_step=float(max_step), first_step=-1.0, max_nfev=int(max_nfev))
         dop853_batch_parallel(np.asarray(packed, dtype=np.float64), np.ascontiguousarray(x0, dtype=np.float64),
-                              float(t_final), float(rtol), float(atol), float(max_step),
-                              np.ascontiguousarray(times, dtype=np.float64), int(max_nfev),
-                              _A, _B, _C, _E3, _E5, _A_EXTRA, _C_EXTRA, _D, samples, status, t_stop, nfev)
+                              np.ascontiguousarray(times, dtype=np.float64), settings, DOP853,
+                              (samples, status, t_stop, nfev))
     return samples, status, t_stop, nfev

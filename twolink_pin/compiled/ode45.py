@@ -17,17 +17,21 @@ from numpy.typing import ArrayLike
 
 from ..errors import SolverError
 from ..matlab import BI, ERROR_WEIGHTS, SOLUTION_WEIGHTS, STAGE_WEIGHTS, A, ODE45Result, ODE45Stats, odearguments
-from .two_link import FINISHED, FORMS, NON_FINITE, ode45_kernel
+from .two_link import FINISHED, FORMS, NON_FINITE, ODE45Settings, ODE45Tableau, ode45_kernel
 
-_NODES = np.array(A[:5])
-_STAGE = np.zeros((5, 6))
-for _k, _w in enumerate(STAGE_WEIGHTS):
-    _STAGE[_k, : len(_w)] = _w
-_SOL_INDEX = np.array([j for j, _ in SOLUTION_WEIGHTS], dtype=np.int64)
-_SOL_WEIGHT = np.array([w for _, w in SOLUTION_WEIGHTS])
-_ERR_INDEX = np.array([j for j, _ in ERROR_WEIGHTS], dtype=np.int64)
-_ERR_WEIGHT = np.array([w for _, w in ERROR_WEIGHTS])
-_BI = np.ascontiguousarray(BI)
+
+def _tableau() -> ODE45Tableau:
+    stage = np.zeros((5, 6))
+    for k, weights in enumerate(STAGE_WEIGHTS):
+        stage[k, : len(weights)] = weights
+    return ODE45Tableau(nodes=np.array(A[:5]), stage=stage,
+                        sol_index=np.array([j for j, _ in SOLUTION_WEIGHTS], dtype=np.int64),
+                        sol_weight=np.array([w for _, w in SOLUTION_WEIGHTS]),
+                        err_index=np.array([j for j, _ in ERROR_WEIGHTS], dtype=np.int64),
+                        err_weight=np.array([w for _, w in ERROR_WEIGHTS]), bi=np.ascontiguousarray(BI))
+
+
+_TABLEAU = _tableau()
 
 
 def ode45_two_link(
@@ -58,10 +62,11 @@ def ode45_two_link(
     if equations not in FORMS:
         raise SolverError(f"ode45_two_link: equations must be one of {', '.join(FORMS)}, got {equations!r}",
                           name="equations", value=equations)
+    settings = ODE45Settings(t0=float(o.t0), tfinal=float(o.tfinal), rtol=float(o.rtol), refine=int(o.refine),
+                             hmax=float(o.hmax), htry=-1.0 if o.htry is None else float(o.htry))
     t, ys, h_steps, nsteps, nfailed, nfevals, status = ode45_kernel(
-        FORMS[equations], np.asarray(packed, dtype=np.float64), o.t0, o.tfinal, y, o.rtol,
-        np.broadcast_to(np.asarray(o.threshold, dtype=float), (4,)).copy(), o.refine, o.hmax,
-        -1.0 if o.htry is None else o.htry, _NODES, _STAGE, _SOL_INDEX, _SOL_WEIGHT, _ERR_INDEX, _ERR_WEIGHT, _BI)
+        FORMS[equations], np.asarray(packed, dtype=np.float64), y,
+        np.broadcast_to(np.asarray(o.threshold, dtype=float), (4,)).copy(), settings, _TABLEAU)
     if status == NON_FINITE:
         raise SolverError(f"ode45_two_link: the state became non-finite after t = {t[-1]!r}", name="fun",
                           time=float(t[-1]))

@@ -1,8 +1,8 @@
-"""The two-link arm's compiled kernels: its state derivative (SPEC.md section 2 on
-scalars) and the solvers that call it.
+"""The planar two-link chain's compiled kernels: its state derivative (the equations of
+:mod:`twolink_pin.planar` on scalars) and the solvers that call it.
 
-The derivative does the operations of :func:`twolink_pin.closed_form.state_derivative`
-in the same order, so both give the same bits on the same machine (tested).
+The derivative does the operations of :func:`twolink_pin.planar.accelerations` in the
+same order, so both give the same bits on the same machine (tested).
 
 Every kernel that calls :func:`derivative` lives in this file: numba's on-disk cache
 is keyed on the file of the function compiled, so a kernel in another file would keep
@@ -12,29 +12,30 @@ a stale copy of the derivative after an edit here.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..closed_form import derivative_constants
 from ..parameters import TwoLinkParameters
+from ..planar import FIELDS, INDEX, PlanarTwoLink
 
 if TYPE_CHECKING:
     from ..arm import Arm
 
-#: Length of :func:`packed_parameters` (the layout of ``derivative_constants``).
-N_PACKED = 11
+#: Length of the packed constants (the fields of :class:`~twolink_pin.planar.PlanarTwoLink`).
+N_PACKED = len(FIELDS)
+#: Where the kernels find the damping of each joint (the dissipated-energy ledger).
+_D1, _D2 = INDEX["d1"], INDEX["d2"]
 
 
 def packed_arm(arm: Arm) -> NDArray[np.float64]:
-    """:func:`packed_parameters` of a planar two-link :class:`~twolink_pin.arm.Arm`: its
-    parameters at the arm's gravity, with its springs, rest angles and damping."""
-    p = arm.parameters
-    assert p is not None, "callers check arm.is_planar_two_link"
-    return packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
-                             rest_angle=arm.rest_angles, damping=arm.damping)
+    """The packed constants of a planar two-link :class:`~twolink_pin.arm.Arm`
+    (:attr:`~twolink_pin.arm.Arm.planar`, derived from its model)."""
+    planar = arm.planar
+    assert planar is not None, "callers check arm.is_planar_two_link"
+    return planar.packed()
 
 
 def packed_parameters(
@@ -44,29 +45,31 @@ def packed_parameters(
     rest_angle: ArrayLike | None = None,
     damping: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """:func:`twolink_pin.closed_form.derivative_constants` as the array the kernels take."""
-    return np.array(derivative_constants(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping),
-                    dtype=np.float64)
+    """:meth:`~twolink_pin.planar.PlanarTwoLink.from_parameters` as the array the kernels take."""
+    return PlanarTwoLink.from_parameters(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping).packed()
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def derivative(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c``."""
-    m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
-    k1, k2, r1, r2, d1, d2 = c[5], c[6], c[7], c[8], c[9], c[10]
+    """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c`` (the
+    fields of :class:`~twolink_pin.planar.PlanarTwoLink`, in order): the operations of
+    :func:`twolink_pin.planar.accelerations`."""
+    m11_0, a, b, delta, s, g1, phi1, g2, phi2 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]
+    k1, k2, r1, r2, d1, d2 = c[10], c[11], c[12], c[13], c[14], c[15]
     q1, q2, v1, v2 = x[0], x[1], x[2], x[3]
-    c2 = math.cos(q2)
-    h = a * math.sin(q2)
+    t2, w2 = s * q2, s * v2
+    c2 = math.cos(t2 + delta)
+    h = a * math.sin(t2 + delta)
     m11 = m11_0 + 2.0 * a * c2
     m12 = b + a * c2
-    g12 = g2 * math.cos(q1 + q2)
-    rhs1 = h * (2.0 * v1 * v2 + v2 * v2) - g1 * math.cos(q1) - g12 - k1 * (q1 - r1) - d1 * v1
-    rhs2 = -h * v1 * v1 - g12 - k2 * (q2 - r2) - d2 * v2
+    g12 = g2 * math.cos(q1 + t2 + phi2)
+    rhs1 = h * (2.0 * v1 * w2 + w2 * w2) - g1 * math.cos(q1 + phi1) - g12 - k1 * (q1 - r1) - d1 * v1
+    rhs2 = -h * v1 * v1 - g12 - s * k2 * (q2 - r2) - s * d2 * v2
     det = m11 * b - m12 * m12
     out[0] = v1
     out[1] = v2
     out[2] = (b * rhs1 - m12 * rhs2) / det
-    out[3] = (m11 * rhs2 - m12 * rhs1) / det
+    out[3] = s * ((m11 * rhs2 - m12 * rhs1) / det)
 
 
 def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
@@ -107,6 +110,44 @@ def derivative_of(form: int, c: np.ndarray, x: np.ndarray, out: np.ndarray) -> N
         derivative_printed(c, x, out)
 
 
+class ODE45Settings(NamedTuple):
+    """The run of :func:`ode45_kernel`: from ``t0`` to ``tfinal`` [s], relative tolerance,
+    output points per step, largest step [s], first step [s] (``<= 0``: MATLAB's choice)."""
+
+    t0: float
+    tfinal: float
+    rtol: float
+    refine: int
+    hmax: float
+    htry: float
+
+
+class ODE45Tableau(NamedTuple):
+    """MATLAB's ode45 tables (:mod:`twolink_pin.matlab`) as :func:`ode45_kernel` takes them:
+    ``nodes (5,)``, ``stage (5, 6)`` weights, the solution's and the error's stage indices
+    and weights, and the interpolant ``bi (7, 4)``."""
+
+    nodes: np.ndarray
+    stage: np.ndarray
+    sol_index: np.ndarray
+    sol_weight: np.ndarray
+    err_index: np.ndarray
+    err_weight: np.ndarray
+    bi: np.ndarray
+
+
+class DOP853Settings(NamedTuple):
+    """The run of :func:`dop853_kernel`: to ``t_bound`` [s], tolerances, largest and
+    first step [s] (``first_step <= 0``: SciPy's choice), the most evaluations."""
+
+    t_bound: float
+    rtol: float
+    atol: float
+    max_step: float
+    first_step: float
+    max_nfev: int
+
+
 #: Status codes of :func:`ode45_kernel`.
 FINISHED, TOLERANCE_NOT_MET, NON_FINITE = 0, 1, 2
 
@@ -118,13 +159,13 @@ def _spacing(x: float) -> float:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def ode45_kernel(  # the tableau arrays come in as arguments: numba freezes globals at compile time
-    form: int, c: np.ndarray, t0: float, tfinal: float, y0: np.ndarray, rtol: float, threshold: np.ndarray,
-    refine: int, hmax: float, htry: float, nodes: np.ndarray, stage: np.ndarray, sol_index: np.ndarray,
-    sol_weight: np.ndarray, err_index: np.ndarray, err_weight: np.ndarray, bi: np.ndarray,
+def ode45_kernel(  # the tableau comes in as an argument: numba freezes globals at compile time
+    form: int, c: np.ndarray, y0: np.ndarray, threshold: np.ndarray, settings: ODE45Settings, tableau: ODE45Tableau,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, int, int]:
     """The loop of :func:`twolink_pin.matlab.ode45` (see :mod:`.ode45`); returns
     ``(t, y, h_steps, nsteps, nfailed, nfevals, status)``."""
+    t0, tfinal, rtol, refine, hmax, htry = settings
+    _nodes, stage, sol_index, sol_weight, err_index, err_weight, bi = tableau
     neq = 4
     tdir = 1.0 if tfinal > t0 else -1.0
     f = np.zeros((7, neq))
@@ -260,14 +301,15 @@ BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
-    """``M(q)^-1 tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
+    """``S M_θ^-1 S tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
     acceleration of :func:`derivative` (the same mass matrix, inverse written out)."""
-    m11_0, a, b = c[0], c[1], c[2]
-    cos2 = math.cos(q2)
+    m11_0, a, b, delta, s = c[0], c[1], c[2], c[3], c[4]
+    cos2 = math.cos(s * q2 + delta)
     inertia11 = m11_0 + 2.0 * a * cos2
     inertia12 = b + a * cos2
     determinant = inertia11 * b - inertia12 * inertia12
-    return (b * tau1 - inertia12 * tau2) / determinant, (inertia11 * tau2 - inertia12 * tau1) / determinant
+    u2 = s * tau2
+    return (b * tau1 - inertia12 * u2) / determinant, s * ((inertia11 * u2 - inertia12 * tau1) / determinant)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -308,14 +350,23 @@ def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
-    """Kinetic, gravity, spring and total energy [J] of one state (SPEC.md section 2, packed constants)."""
-    m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
-    k1, k2, r1, r2 = c[5], c[6], c[7], c[8]
-    cos2 = math.cos(q2)
-    kinetic = 0.5 * ((m11_0 + 2.0 * a * cos2) * v1 * v1 + 2.0 * (b + a * cos2) * v1 * v2 + b * v2 * v2)
-    gravity = g1 * math.sin(q1) + g2 * math.sin(q1 + q2)
+    """Kinetic, gravity, spring and total energy [J] of one state (the equations of
+    :mod:`twolink_pin.planar`, packed constants)."""
+    m11_0, a, b, delta, s, g1, phi1, g2, phi2, v0 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
+    k1, k2, r1, r2 = c[10], c[11], c[12], c[13]
+    t2, w2 = s * q2, s * v2
+    cos2 = math.cos(t2 + delta)
+    kinetic = 0.5 * ((m11_0 + 2.0 * a * cos2) * v1 * v1 + 2.0 * (b + a * cos2) * v1 * w2 + b * w2 * w2)
+    gravity = v0 + g1 * math.sin(q1 + phi1) + g2 * math.sin(q1 + t2 + phi2)
     spring = 0.5 * (k1 * (q1 - r1) ** 2 + k2 * (q2 - r2) ** 2)
     return kinetic, gravity, spring, kinetic + gravity + spring
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def energy_rows(c, q, v, out):  # noqa: ANN001, ANN201
+    """:func:`energies` of the states ``q, v (b, 2)`` into ``out (4, b)`` [J]."""
+    for i in range(q.shape[0]):
+        out[0, i], out[1, i], out[2, i], out[3, i] = energies(c, q[i, 0], q[i, 1], v[i, 0], v[i, 1])
 
 
 # The steps: twolink_pin.batch.integrators on the state x = [q, v] (4,), stage by stage,
@@ -439,7 +490,7 @@ def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, AN
     x[0], x[1], x[2], x[3] = q0[i, 0], q0[i, 1], v0[i, 0], v0[i, 1]
     working = tau.shape[0] > 0
     tau1, tau2 = (tau[i, 0], tau[i, 1]) if working else (0.0, 0.0)
-    d1, d2 = c[9], c[10]
+    d1, d2 = c[_D1], c[_D2]
     observed = flips or peaks
     if observed:
         o[:] = observer[i]
@@ -507,7 +558,7 @@ def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
     """``out = dx/dt`` of the 6-entry state: :func:`derivative`, the damping power
     ``(d1 v1) v1 + (d2 v2) v2`` [W] (``dot(d * v, v)``, as the SciPy path) and no input work."""
     derivative(c, x, out)
-    out[4] = (c[9] * x[2]) * x[2] + (c[10] * x[3]) * x[3]
+    out[4] = (c[_D1] * x[2]) * x[2] + (c[_D2] * x[3]) * x[3]
     out[5] = 0.0
     return math.isfinite(out[2] + out[3])
 
@@ -521,20 +572,21 @@ def _rms(x, scale):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for ode45_kernel
-    c, y0, t_bound, rtol, atol, max_step, first_step, times, max_nfev,  # noqa: ANN001
-    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
-):
+def dop853_kernel(c, y0, times, settings, tableau):  # noqa: ANN001, ANN201 -- the tableau is an argument, as for ode45
     """SciPy's DOP853 from t = 0 to ``t_bound`` [s], sampled at ``times`` (sorted, in
     [0, t_bound]) as :func:`twolink_pin.simulation.simulate` samples it: the state at a
     step's end where a time falls on it, else the step's dense output.
 
-    ``first_step <= 0`` selects the initial step as SciPy does.  Returns ``(samples
+    ``settings``: :class:`DOP853Settings`; ``tableau``:
+    :class:`twolink_pin.tableaus.DOP853Tableau`.  ``first_step <= 0`` selects the
+    initial step as SciPy does.  Returns ``(samples
     (S, 6), taken, nfev, status, t_status, x_status (6,), f_status (6,))``: the first
     ``taken`` rows of ``samples`` are filled; ``status`` is a ``DOP_*`` code; for
     :data:`DOP_NON_FINITE` and :data:`DOP_WORK_LIMIT`, ``t_status`` [s] is the time of
     the evaluation that met it, ``x_status`` its state and ``f_status`` its derivative.
     """
+    t_bound, rtol, atol, max_step, first_step, max_nfev = settings
+    a, b, nodes, e3, e5, a_extra, c_extra, dense = tableau
     n = 6
     stages = 12
     k = np.zeros((16, n))
@@ -684,18 +736,14 @@ def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for 
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def dop853_batch_parallel(  # noqa: ANN201
-    c, x0, t_bound, rtol, atol, max_step, times, max_nfev,  # noqa: ANN001
-    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
-    samples, status, t_stop, nfev,  # noqa: ANN001
-):
-    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions:
-    ``samples (S, B, 6)`` (NaN where a motion stopped before a sample), and per motion
-    ``status``, ``t_stop`` [s] (the time reached or of the failed evaluation) and ``nfev``."""
+def dop853_batch_parallel(c, x0, times, settings, tableau, results):  # noqa: ANN001, ANN201
+    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions,
+    into ``results = (samples, status, t_stop, nfev)``: ``samples (S, B, 6)`` (NaN where a
+    motion stopped before a sample), and per motion ``status``, ``t_stop`` [s] (the time
+    reached or of the failed evaluation) and ``nfev``."""
+    samples, status, t_stop, nfev = results
     for i in numba.prange(x0.shape[0]):
-        out, taken, used, code, t_end, _x, _f = dop853_kernel(
-            c, x0[i], t_bound, rtol, atol, max_step, -1.0, times, max_nfev, a, b, nodes, e3, e5, a_extra, c_extra,
-            dense)
+        out, taken, used, code, t_end, _x, _f = dop853_kernel(c, x0[i], times, settings, tableau)
         for s in range(taken):
             for j in range(6):
                 samples[s, i, j] = out[s, j]

@@ -3,7 +3,7 @@ r"""Many closed-loop motions at once, and the region of attraction of a controll
 :func:`simulate_closed_loop_batch` integrates ``B`` motions under a controller's
 batched law with the classical fixed-step RK4 (the controller is evaluated at each
 stage's time and state; :func:`twolink_pin.simulate_batch` takes constant torques only),
-on the batch backends' accelerations: the NumPy closed form for the planar two-link
+on the batch backends' accelerations: the compiled closed form for the planar two-link
 arm, Pinocchio's ``abaInParallel`` for any other.
 
 :func:`region_of_attraction` starts a batch from states :math:`\bar x + r\,d` on
@@ -55,7 +55,7 @@ class ClosedLoopBatch:
 
 
 def _accelerations(arm: Arm) -> ClosedFormBackend | PinocchioBackend:
-    return ClosedFormBackend(arm) if arm.parameters is not None else PinocchioBackend(arm, threads=1)
+    return ClosedFormBackend(arm) if arm.is_planar_two_link else PinocchioBackend(arm, threads=1)
 
 
 def _rows(x: ArrayLike, name: str, nv: int) -> FloatArray:

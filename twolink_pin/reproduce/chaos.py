@@ -29,7 +29,7 @@ import scipy.integrate
 from .. import closed_form
 from ..arm import Arm
 from ..compiled.ode45 import ode45_two_link
-from ..compiled.two_link import packed_parameters
+from ..compiled.two_link import packed_arm
 from ..errors import SimulationError
 from ..simulation import MATLAB_ODE45, simulate
 from .figures import log_axis_values, new_figure, save_figure, time_axis
@@ -116,11 +116,9 @@ def tolerance_sweep(arm: Arm) -> list[dict[str, float]]:
     out = []
     for rtol in RTOLS:
         atol = ATOL_RATIO * rtol
-        if arm.parameters is not None:
+        if arm.parameters is not None and arm.is_planar_two_link:
             p = arm.parameters
-            run = ode45_two_link(packed_parameters(p, stiffness=arm.stiffness, rest_angle=arm.rest_angles,
-                                                   damping=arm.damping),
-                                 [0.0, PAPER_T_FINAL], [*PAPER_Q0, *PAPER_V0], rtol=rtol, atol=atol)
+            run = ode45_two_link(packed_arm(arm), [0.0, PAPER_T_FINAL], [*PAPER_Q0, *PAPER_V0], rtol=rtol, atol=atol)
             q, v = run.y[:, :2], run.y[:, 2:]
             e = closed_form.energy(p, q, v, stiffness=arm.stiffness, rest_angle=arm.rest_angles)
             total, kinetic = np.asarray(e.total), np.asarray(e.kinetic)

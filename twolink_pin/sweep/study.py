@@ -227,9 +227,11 @@ class Study:
             raise ParameterError(f"backend {self.backend!r} is not a simulate_batch backend; expected one of "
                                  f"{', '.join(BACKENDS)}", name="backend", value=self.backend)
         if self.backend in ("closed-form", "compiled") and "parameters" not in self.arm:
-            raise ParameterError(f"backend {self.backend!r} runs only the planar two-link arm (SOURCE "
-                                 "'paper[:READING]'); use 'pinocchio' or 'auto' for a URDF arm",
-                                 name="backend", value=self.backend)
+            arm = arm_from_spec(self.arm)
+            if not arm.is_planar_two_link:
+                raise ParameterError(f"backend {self.backend!r} runs only the planar two-link chain; {arm.source} "
+                                     f"takes {arm.fast_path}; use 'pinocchio' or 'auto'",
+                                     name="backend", value=self.backend)
 
     # ------------------------------------------------------------------ identity
     def description(self) -> dict[str, Any]:
