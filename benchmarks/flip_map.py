@@ -1,5 +1,6 @@
 """Section 6: the flip-time map of docs/flip_map_paper.png as a Dask sweep into Zarr,
-on the compiled kernels against the NumPy closed form (the same study otherwise).
+on the compiled kernels (each motion whole) against backend "closed-form" (the compiled
+derivative called per stage from the Python integrator; the same study otherwise).
 
 The paper's arm (I = 1 kg m^2), the first flip time of either link over an n x n grid
 of (q1, q2) starts at rest (n = 512 in the full run, 128 with --quick), 10 s of RK4 at

@@ -134,6 +134,16 @@ def markdown(results: dict[str, Any]) -> str:
             out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} | {row_cells} |")
         out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} (largest flip-time difference "
                 f"{fm['max_flip_time_difference_s']:.2g} s)."]
+    if "urdf_fast_path" in sec:
+        uf = sec["urdf_fast_path"]
+        out += ["", "## 7. The paper's arm from its URDF against the same arm built from TwoLinkParameters", "",
+                f"Paths: URDF {uf['paths']['urdf']!r}, parameters {uf['paths']['parameters']!r}; final states "
+                f"differ by {max(uf['disagreement'].values()):.2g}.", "",
+                "| work | URDF arm [s] | parameter-built arm [s] | URDF / parameters |", "| --- | ---: | ---: | ---: |"]
+        for kind, label in (("batch", f"simulate_batch, RK4 dt {uf['dt']:g} s, B = {uf['B']}, {uf['t_batch']:g} s"),
+                            ("motion", f"one simulate, {uf['t_motion']:g} s, rtol {uf['rtol']:g}")):
+            secs = uf["seconds"][kind]
+            out.append(f"| {label} | {secs['urdf']:.3g} | {secs['parameters']:.3g} | {_num(uf['ratio'][kind])}x |")
     for t in results["targets"]:
         if t.get("why"):
             out += ["", f"**{t['name']}**: {t['why']}"]

@@ -1,6 +1,6 @@
 """Running the whole suite: the sections, the targets, and the files written.
 
-``run_suite(quick=..., out=...)`` runs sections 1-4 and the memory check, computes the
+``run_suite(quick=..., out=...)`` runs the sections and the memory check, computes the
 targets as ratios measured in the same run, profiles any missed target, and writes
 ``out`` (JSON), ``out`` with suffix ``.md`` (markdown) and PNG plots beside it.
 """
@@ -15,14 +15,15 @@ from typing import Any
 
 from twolink_pin.errors import OutputPathError, ParameterError
 
-from . import batch_work_precision, flip_map, per_call, throughput, work_precision
+from . import batch_work_precision, flip_map, per_call, throughput, urdf_fast_path, work_precision
 from .arms import ARMS_FULL, ARMS_QUICK
 from .mjcf import import_mujoco
 from .report import markdown, plots, write_atomic, write_json
 from .timing import machine
 
 SCHEMA = "twolink-bench/1"
-SECTIONS = ("per_call", "work_precision", "throughput", "threads", "memory", "batch_work_precision", "flip_map")
+SECTIONS = ("per_call", "work_precision", "throughput", "threads", "memory", "batch_work_precision", "flip_map",
+            "urdf_fast_path")
 NOISE_NOTE = (
     "Timings are medians of repeats on the machine described above; when it is shared with other "
     "jobs (as during development: 2 cores, several users) they are noisy, and multi-threaded runs "
@@ -115,7 +116,7 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     out.append(entry)
     fm = sections.get("flip_map")
     entry = _target(f"flip-time map {'x'.join(map(str, fm['grid'])) if fm else '512x512'}, 10 s, RK4 dt 0.01, "
-                    "2 workers: compiled vs NumPy closed form", 5.0, (fm or {}).get("speedup"))
+                    "2 workers: compiled vs closed-form (per stage)", 5.0, (fm or {}).get("speedup"))
     if entry["met"] is not True:
         compute = (fm or {}).get("compute_seconds") or {}
         if fm and fm.get("compute_speedup") and len(compute) == 2:
@@ -123,8 +124,8 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
             context = (f"The compute alone (chunks handed out to chunks stored) took {compute['compiled']:.3g} s "
                        f"against {compute['closed-form']:.3g} s ({fm['compute_speedup']:.3g}x): "
                        f"{per_worker['compiled']:.3g} against {per_worker['closed-form']:.3g} M motion-steps/s a "
-                       "worker, with the flip observer in the loop. The NumPy closed form over chunks of 4096 "
-                       "motions is not slow (its ~30 array operations a stage run over whole chunks); the scalar "
+                       "worker, with the flip observer in the loop. The per-stage closed form over chunks of 4096 "
+                       "motions pays the Python integrator's array operations each stage; the whole-motion "
                        "kernel's lead over it is what bounds the ratio, and cluster start, stop and stores add "
                        "the rest.")
         else:
@@ -139,6 +140,14 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
                                          "(NumPy, SciPy, Pinocchio, numba's LLVM); the inputs and outputs add "
                                          f"{mem['inputs_and_outputs_mib']:.0f} MiB.")
     out.append(entry)
+    uf = sections.get("urdf_fast_path")
+    for kind, work in (("batch", "simulate_batch, RK4 dt 1 ms, 1 s"), ("motion", "one simulate, 10 s, rtol 1e-10")):
+        entry = _target(f"the paper's arm from urdf/twolink_springs.urdf over the same arm from TwoLinkParameters: "
+                        f"{work}", 1.25, ((uf or {}).get("ratio") or {}).get(kind), at_most=True)
+        if entry["met"] is False:
+            paths = uf["paths"]
+            entry["why"] = _why_short(entry, f"The arms take {paths['urdf']!r} and {paths['parameters']!r}.")
+        out.append(entry)
     return out
 
 
@@ -182,6 +191,7 @@ def run_suite(*, quick: bool, out: Path, make_plots: bool = True, sections: tupl
         "memory": lambda: throughput.run_memory(quick=quick),
         "batch_work_precision": lambda: batch_work_precision.run(quick=quick),
         "flip_map": lambda: flip_map.run(quick=quick),
+        "urdf_fast_path": lambda: urdf_fast_path.run(quick=quick),
     }
     chosen = [name for name in SECTIONS if name in sections]
     for i, name in enumerate(chosen, 1):

@@ -175,7 +175,7 @@ def test_quick_bench_engines_agree_before_any_speed(quick_run):
 def test_quick_bench_reports_targets_as_ratios_and_memory(quick_run):
     _, results, _ = quick_run
     targets = results["targets"]
-    assert len(targets) == 7  # compiled batch, two any-URDF arms, one motion, Arm call, flip map, memory
+    assert len(targets) == 9  # compiled batch, two any-URDF arms, one motion, Arm call, flip map, memory, URDF x2
     for t in targets:
         assert t["ratio"] is not None and math.isfinite(t["ratio"]) and t["ratio"] > 0, t["name"]
         assert t["met"] == (t["ratio"] <= t["goal"] if t["at_most"] else t["ratio"] >= t["goal"])
@@ -202,9 +202,15 @@ def _sections(**over):  # noqa: ANN003, ANN202
             "twolink Arm.forward_dynamics": 2.0, "pinocchio aba": 1.2}}}],
         "flip_map": {"grid": [512, 512], "speedup": 6.0},
         "memory": {"peak_rss_mib": 350.0, "baseline_rss_mib": 290.0, "inputs_and_outputs_mib": 60.0},
+        "urdf_fast_path": _urdf_fast_path(1.1, 1.2),
     }
     sections.update(over)
     return sections
+
+
+def _urdf_fast_path(batch: float, motion: float) -> dict:
+    return {"ratio": {"batch": batch, "motion": motion},
+            "paths": {"urdf": "compiled: planar two-link chain", "parameters": "compiled: planar two-link chain"}}
 
 
 def test_each_verdict_follows_its_numbers(monkeypatch):
@@ -220,6 +226,8 @@ def test_each_verdict_follows_its_numbers(monkeypatch):
             "twolink Arm.forward_dynamics": 3.0, "pinocchio aba": 1.2}}}]},
         4: {"flip_map": {"grid": [512, 512], "speedup": 3.0}},
         5: {"memory": {"peak_rss_mib": 450.0, "baseline_rss_mib": 290.0, "inputs_and_outputs_mib": 60.0}},
+        6: {"urdf_fast_path": _urdf_fast_path(10.0, 1.2)},
+        7: {"urdf_fast_path": _urdf_fast_path(1.1, 77.0)},
     }
     for index, over in changed.items():
         verdicts = suite.targets(_sections(**over))
