@@ -255,3 +255,7 @@ class VizWarning(TwoLinkWarning):
 class ExcitationWarning(TwoLinkWarning):
     """A recorded motion does not excite (or hardly excites) a parameter being identified:
     it is reported as such and not fitted from noise (:mod:`twolink_pin.identify`)."""
+
+
+class PerformanceWarning(TwoLinkWarning):
+    """The result is right but slower than it could be (e.g. compiled kernels not cached)."""

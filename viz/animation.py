@@ -82,12 +82,12 @@ def quaternion_xyzw(rotation: FloatArray) -> FloatArray:
             qv[c] = (m[c, a] + m[a, c]) / s
             qv[3] = (m[c, b] - m[b, c]) / s
             out[i] = qv
-    out = out.reshape((*r.shape[:-2], 4))
-    if out.ndim >= 2:
-        for i in range(1, out.shape[0]):
-            flip = np.sum(out[i] * out[i - 1], axis=-1) < 0
-            out[i][flip] *= -1.0
-    return out
+    shaped: FloatArray = out.reshape((*r.shape[:-2], 4))
+    if shaped.ndim >= 2:
+        for i in range(1, shaped.shape[0]):
+            flip = np.sum(shaped[i] * shaped[i - 1], axis=-1) < 0
+            shaped[i][flip] *= -1.0
+    return shaped
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,10 @@
 
 Each kernel has a readable reference it is tested against: the NumPy closed form
 (:mod:`twolink_pin.closed_form`) and the Python solvers (:mod:`twolink_pin.matlab`).
-Kernels are compiled on first use and cached on disk (``cache=True``), so only the
-first run on a machine pays the compilation (a few seconds per kernel).
+Kernels are compiled on first use and cached on disk in a per-user folder
+(:mod:`twolink_pin.compiled._cache`: ``$TWOLINK_PIN_CACHE_DIR``, else the platform's user
+cache folder, never inside the installed package), so only the first run on a machine
+pays the compilation (a few seconds per kernel).
 """
 
 from __future__ import annotations

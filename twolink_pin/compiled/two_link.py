@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..closed_form import derivative_constants
 from ..parameters import TwoLinkParameters
+from ._cache import CACHE
 
 if TYPE_CHECKING:
     from ..arm import Arm
@@ -49,7 +50,7 @@ def packed_parameters(
                     dtype=np.float64)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c``."""
     m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
@@ -74,7 +75,7 @@ def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
     return np.array([p.m1, p.m2, p.l1, p.lc1, p.lc2, p.I1, p.I2, p.g], dtype=np.float64)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """The paper's eqs. (14)-(15) as printed (stray m2 of erratum 2), no springs: the
     operations of :func:`twolink_pin.reproduce.forensics.printed_state_derivative`."""
@@ -98,7 +99,7 @@ def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 FORMS = {"derived": 0, "printed": 1}
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative_of(form: int, c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """:func:`derivative` (``form`` 0) or :func:`derivative_printed` (``form`` 1)."""
     if form == 0:
@@ -111,13 +112,13 @@ def derivative_of(form: int, c: np.ndarray, x: np.ndarray, out: np.ndarray) -> N
 FINISHED, TOLERANCE_NOT_MET, NON_FINITE = 0, 1, 2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def _spacing(x: float) -> float:
     x = abs(x)
     return np.nextafter(x, np.inf) - x
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def ode45_kernel(  # the tableau arrays come in as arguments: numba freezes globals at compile time
     form: int, c: np.ndarray, t0: float, tfinal: float, y0: np.ndarray, rtol: float, threshold: np.ndarray,
     refine: int, hmax: float, htry: float, nodes: np.ndarray, stage: np.ndarray, sol_index: np.ndarray,
@@ -258,7 +259,7 @@ def ode45_kernel(  # the tableau arrays come in as arguments: numba freezes glob
 #: The fixed-step methods of the batch kernels (names of ``twolink_pin.batch.INTEGRATORS``).
 BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
     """``M(q)^-1 tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
     acceleration of :func:`derivative` (the same mass matrix, inverse written out)."""
@@ -270,7 +271,7 @@ def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> t
     return (b * tau1 - inertia12 * tau2) / determinant, (inertia11 * tau2 - inertia12 * tau1) / determinant
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
     """Joint accelerations ``out (b, 2)`` [rad/s^2] of the states ``q, v (b, 2)`` under the
     torques ``tau`` [N m], ``(b, 2)`` (one per motion) or ``(0, 2)`` (none): :func:`derivative`
@@ -288,7 +289,7 @@ def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
         out[i, 1] = dx[3]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
     """``out = dx/dt`` under the torque: :func:`derivative` plus ``M^-1 tau`` (zero
     without a torque: the kernels run one loop for both, as a branch in the loop costs
@@ -300,13 +301,13 @@ def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
     out[3] += t2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
     """``(v^T D v, tau^T v)`` [W] at the state ``x``: the power damping takes out, the power the torque puts in."""
     return d1 * (x[2] * x[2]) + d2 * (x[3] * x[3]), tau1 * x[2] + tau2 * x[3]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
     """Kinetic, gravity, spring and total energy [J] of one state (SPEC.md section 2, packed constants)."""
     m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
@@ -321,7 +322,7 @@ def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
 # The steps: twolink_pin.batch.integrators on the state x = [q, v] (4,), stage by stage,
 # and on the ledger w = (dissipated, work) [J] (2,); k0..k3 and y (4,) are scratch.
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN001, ANN202
     """A later stage: ``y = x + factor k_from``, ``k_out = dx/dt(y)``; returns the powers at ``y``."""
     for j in range(4):
@@ -330,7 +331,7 @@ def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN0
     return _power(d1, d2, y, tau1, tau2)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
     half = 0.5 * h
     _rates(c, x, tau1, tau2, k0)
@@ -345,7 +346,7 @@ def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, AN
     w[1] = w[1] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
     _rates(c, x, tau1, tau2, k0)
     p, r = _stage_at(c, x, 0.5 * h, k0, y, d1, d2, tau1, tau2, k1)
@@ -355,7 +356,7 @@ def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN20
     w[1] = w[1] + h * r
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, ANN202
     """Explicit Euler, or with ``semi_implicit`` (a constant at each call, so the branch
     folds away) symplectic Euler: ``v`` first, ``q`` with the new ``v``."""
@@ -373,7 +374,7 @@ def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, 
     w[1] = w[1] + h * r
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def _record(c, i, s, x, w, out, dissipating, working):  # noqa: ANN001, ANN202
     """Sample ``s`` of motion ``i`` into ``out`` (see :func:`integrate_batch_parallel`):
     state, energies, the ledger's rows that run (an output row never written stays
@@ -400,7 +401,7 @@ OBSERVER_LAYOUT = {"prev_t": _PREV_T, "prev_theta": _PREV_THETA, "prev_level": _
                    "peak_velocity": _PEAK}
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
     """The step observer after a step that reached time ``t`` [s], on the motion's state
     ``o`` (:data:`OBSERVER_COLUMNS`): the first time each link's absolute angle crosses
@@ -425,7 +426,7 @@ def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
         o[_PREV_T] = t
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motion ``i`` of :func:`integrate_batch_parallel`.
 
@@ -467,14 +468,14 @@ def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, AN
         observer[i] = o
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def integrate_batch(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` on the calling thread (see :func:`integrate_batch_parallel`)."""
     for i in range(start, stop):
         integrate_motion(i, c, run, q0, v0, tau, observer, out)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
 def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over motions.
 
@@ -502,7 +503,7 @@ def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  
 DOP_FINISHED, DOP_TOO_SMALL_STEP, DOP_NON_FINITE, DOP_WORK_LIMIT = 0, 1, 2, 3
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
     """``out = dx/dt`` of the 6-entry state: :func:`derivative`, the damping power
     ``(d1 v1) v1 + (d2 v2) v2`` [W] (``dot(d * v, v)``, as the SciPy path) and no input work."""
@@ -512,7 +513,7 @@ def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
     return math.isfinite(out[2] + out[3])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rms(x, scale):  # noqa: ANN001, ANN202
     total = 0.0
     for j in range(x.size):
@@ -520,7 +521,7 @@ def _rms(x, scale):  # noqa: ANN001, ANN202
     return math.sqrt(total) / math.sqrt(x.size)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for ode45_kernel
     c, y0, t_bound, rtol, atol, max_step, first_step, times, max_nfev,  # noqa: ANN001
     a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
@@ -683,7 +684,7 @@ def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for 
     return samples, taken, nfev, DOP_FINISHED, t, x_status, f_status
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
 def dop853_batch_parallel(  # noqa: ANN201
     c, x0, t_bound, rtol, atol, max_step, times, max_nfev,  # noqa: ANN001
     a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
