@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..parameters import TwoLinkParameters
 from ..planar import FIELDS, INDEX, PlanarTwoLink
+from ._cache import CACHE
 
 if TYPE_CHECKING:
     from ..arm import Arm
@@ -49,7 +50,7 @@ def packed_parameters(
     return PlanarTwoLink.from_parameters(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping).packed()
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c`` (the
     fields of :class:`~twolink_pin.planar.PlanarTwoLink`, in order): the operations of
@@ -77,7 +78,7 @@ def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
     return np.array([p.m1, p.m2, p.l1, p.lc1, p.lc2, p.I1, p.I2, p.g], dtype=np.float64)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """The paper's eqs. (14)-(15) as printed (stray m2 of erratum 2), no springs: the
     operations of :func:`twolink_pin.reproduce.forensics.printed_state_derivative`."""
@@ -101,7 +102,7 @@ def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 FORMS = {"derived": 0, "printed": 1}
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative_of(form: int, c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """:func:`derivative` (``form`` 0) or :func:`derivative_printed` (``form`` 1)."""
     if form == 0:
@@ -152,13 +153,13 @@ class DOP853Settings(NamedTuple):
 FINISHED, TOLERANCE_NOT_MET, NON_FINITE = 0, 1, 2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def _spacing(x: float) -> float:
     x = abs(x)
     return np.nextafter(x, np.inf) - x
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def ode45_kernel(  # the tableau comes in as an argument: numba freezes globals at compile time
     form: int, c: np.ndarray, y0: np.ndarray, threshold: np.ndarray, settings: ODE45Settings, tableau: ODE45Tableau,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, int, int]:
@@ -299,7 +300,7 @@ def ode45_kernel(  # the tableau comes in as an argument: numba freezes globals 
 #: The fixed-step methods of the batch kernels (names of ``twolink_pin.batch.INTEGRATORS``).
 BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
     """``S M_θ^-1 S tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
     acceleration of :func:`derivative` (the same mass matrix, inverse written out)."""
@@ -312,7 +313,7 @@ def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> t
     return (b * tau1 - inertia12 * u2) / determinant, s * ((inertia11 * u2 - inertia12 * tau1) / determinant)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
     """Joint accelerations ``out (b, 2)`` [rad/s^2] of the states ``q, v (b, 2)`` under the
     torques ``tau`` [N m], ``(b, 2)`` (one per motion) or ``(0, 2)`` (none): :func:`derivative`
@@ -330,7 +331,7 @@ def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
         out[i, 1] = dx[3]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
     """``out = dx/dt`` under the torque: :func:`derivative` plus ``M^-1 tau`` (zero
     without a torque: the kernels run one loop for both, as a branch in the loop costs
@@ -342,13 +343,13 @@ def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
     out[3] += t2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
     """``(v^T D v, tau^T v)`` [W] at the state ``x``: the power damping takes out, the power the torque puts in."""
     return d1 * (x[2] * x[2]) + d2 * (x[3] * x[3]), tau1 * x[2] + tau2 * x[3]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
     """Kinetic, gravity, spring and total energy [J] of one state (the equations of
     :mod:`twolink_pin.planar`, packed constants)."""
@@ -362,7 +363,7 @@ def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
     return kinetic, gravity, spring, kinetic + gravity + spring
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def energy_rows(c, q, v, out):  # noqa: ANN001, ANN201
     """:func:`energies` of the states ``q, v (b, 2)`` into ``out (4, b)`` [J]."""
     for i in range(q.shape[0]):
@@ -372,7 +373,7 @@ def energy_rows(c, q, v, out):  # noqa: ANN001, ANN201
 # The steps: twolink_pin.batch.integrators on the state x = [q, v] (4,), stage by stage,
 # and on the ledger w = (dissipated, work) [J] (2,); k0..k3 and y (4,) are scratch.
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN001, ANN202
     """A later stage: ``y = x + factor k_from``, ``k_out = dx/dt(y)``; returns the powers at ``y``."""
     for j in range(4):
@@ -381,7 +382,7 @@ def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN0
     return _power(d1, d2, y, tau1, tau2)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
     half = 0.5 * h
     _rates(c, x, tau1, tau2, k0)
@@ -396,7 +397,7 @@ def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, AN
     w[1] = w[1] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
     _rates(c, x, tau1, tau2, k0)
     p, r = _stage_at(c, x, 0.5 * h, k0, y, d1, d2, tau1, tau2, k1)
@@ -406,7 +407,7 @@ def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN20
     w[1] = w[1] + h * r
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, ANN202
     """Explicit Euler, or with ``semi_implicit`` (a constant at each call, so the branch
     folds away) symplectic Euler: ``v`` first, ``q`` with the new ``v``."""
@@ -424,7 +425,7 @@ def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, 
     w[1] = w[1] + h * r
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def _record(c, i, s, x, w, out, dissipating, working):  # noqa: ANN001, ANN202
     """Sample ``s`` of motion ``i`` into ``out`` (see :func:`integrate_batch_parallel`):
     state, energies, the ledger's rows that run (an output row never written stays
@@ -451,7 +452,7 @@ OBSERVER_LAYOUT = {"prev_t": _PREV_T, "prev_theta": _PREV_THETA, "prev_level": _
                    "peak_velocity": _PEAK}
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
     """The step observer after a step that reached time ``t`` [s], on the motion's state
     ``o`` (:data:`OBSERVER_COLUMNS`): the first time each link's absolute angle crosses
@@ -476,7 +477,7 @@ def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
         o[_PREV_T] = t
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motion ``i`` of :func:`integrate_batch_parallel`.
 
@@ -518,14 +519,14 @@ def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, AN
         observer[i] = o
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def integrate_batch(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` on the calling thread (see :func:`integrate_batch_parallel`)."""
     for i in range(start, stop):
         integrate_motion(i, c, run, q0, v0, tau, observer, out)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
 def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over motions.
 
@@ -553,7 +554,7 @@ def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  
 DOP_FINISHED, DOP_TOO_SMALL_STEP, DOP_NON_FINITE, DOP_WORK_LIMIT = 0, 1, 2, 3
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
     """``out = dx/dt`` of the 6-entry state: :func:`derivative`, the damping power
     ``(d1 v1) v1 + (d2 v2) v2`` [W] (``dot(d * v, v)``, as the SciPy path) and no input work."""
@@ -563,7 +564,7 @@ def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
     return math.isfinite(out[2] + out[3])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _rms(x, scale):  # noqa: ANN001, ANN202
     total = 0.0
     for j in range(x.size):
@@ -571,7 +572,7 @@ def _rms(x, scale):  # noqa: ANN001, ANN202
     return math.sqrt(total) / math.sqrt(x.size)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def dop853_kernel(c, y0, times, settings, tableau):  # noqa: ANN001, ANN201 -- the tableau is an argument, as for ode45
     """SciPy's DOP853 from t = 0 to ``t_bound`` [s], sampled at ``times`` (sorted, in
     [0, t_bound]) as :func:`twolink_pin.simulation.simulate` samples it: the state at a
@@ -735,7 +736,7 @@ def dop853_kernel(c, y0, times, settings, tableau):  # noqa: ANN001, ANN201 -- t
     return samples, taken, nfev, DOP_FINISHED, t, x_status, f_status
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
 def dop853_batch_parallel(c, x0, times, settings, tableau, results):  # noqa: ANN001, ANN201
     """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions,
     into ``results = (samples, status, t_stop, nfev)``: ``samples (S, B, 6)`` (NaN where a
