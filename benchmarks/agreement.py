@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from twolink_pin import closed_form
-from twolink_pin.arm import Arm
+from twolink_pin.model.arm import Arm
+from twolink_pin.reference import closed_form
 
 from .mjcf import import_mujoco
 

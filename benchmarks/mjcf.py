@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from twolink_pin.arm import Arm
 from twolink_pin.errors import DependencyError, EngineError, ParameterError, URDFError
+from twolink_pin.model.arm import Arm
 
 if TYPE_CHECKING:
     import mujoco  # no type information: its names are Any to mypy

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from twolink_pin import closed_form
+from twolink_pin.reference import closed_form
 
 from .agreement import dynamics_agreement, random_states
 from .arms import bench_arm

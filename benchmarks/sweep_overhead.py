@@ -52,8 +52,8 @@ from pathlib import Path
 import numpy as np
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
-from twolink_pin.batch import simulate_batch
-from twolink_pin.parameters import InertiaReading
+from twolink_pin.model.parameters import InertiaReading
+from twolink_pin.simulation.batch import simulate_batch
 from twolink_pin.sweep import StepObserver, SweepStore, grid_study, plot_map, run_study
 
 # The classic map's angles are measured from hanging straight down; here q1 is from the

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from twolink_pin import simulate_batch
-from twolink_pin.arm import Arm
-from twolink_pin.batch import default_threads
+from twolink_pin.model.arm import Arm
+from twolink_pin.simulation.batch import default_threads
 
 from .agreement import AGREEMENT_TOLERANCE
 from .arms import bench_arm

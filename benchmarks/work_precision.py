@@ -4,7 +4,7 @@ The paper's Section 5 run: the arm as printed (I = 1 kg m^2), no springs, from
 q = (pi/3, pi/4), v = 0, for 10 s.  The error of a run is the largest absolute error of
 its final state (q [rad] and v [rad/s]) against a reference from SciPy's DOP853 at
 rtol = atol = 1e-14 (its uncertainty, the difference to a run at 1e-13, is reported).
-Our side: :func:`twolink_pin.simulation.simulate` (SciPy on Pinocchio's ABA) over a
+Our side: :func:`twolink_pin.simulation.motion.simulate` (SciPy on Pinocchio's ABA) over a
 range of tolerances.  MuJoCo's side: its Python step loop (``mj_step`` N times) with
 RK4 and with (semi-implicit) Euler over a range of steps.
 """
@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from twolink_pin import TwoLinkParameters, load_arm
-from twolink_pin.simulation import simulate
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.simulation.motion import simulate
+from twolink_pin.simulation.trajectory import Trajectory
 
 from .agreement import dynamics_agreement
 from .mjcf import import_mujoco, mujoco_model

@@ -21,7 +21,7 @@ from twolink_pin.analysis import (
 from twolink_pin.analysis.mode_animation import mode_trajectory
 from twolink_pin.analysis.report import spring_arm_section
 from twolink_pin.cli import main
-from twolink_pin.shipped import PAPER_SPRINGS
+from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 SPRINGS = ["--spring", "joint1=40:1.5707963267948966", "--spring", "joint2=15:0"]
 PAPER = TwoLinkParameters.paper()

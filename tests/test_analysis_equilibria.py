@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from twolink_pin import PhysicsWarning, StateError, TwoLinkParameters, load_arm
-from twolink_pin import closed_form as cf
 from twolink_pin.analysis import (
     classify,
     find_equilibria,
@@ -17,8 +16,9 @@ from twolink_pin.analysis import (
     potential_hessian,
     static_residual,
 )
-from twolink_pin.parameters import Spring
-from twolink_pin.shipped import PAPER_SPRINGS
+from twolink_pin.model.parameters import Spring
+from twolink_pin.reference import closed_form as cf
+from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 

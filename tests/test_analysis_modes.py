@@ -17,10 +17,10 @@ from twolink_pin.analysis import (
     rk4_stability_radius,
     time_step_advice,
 )
-from twolink_pin.parameters import Spring
-from twolink_pin.shipped import PAPER_SPRINGS
-from twolink_pin.simulation import simulate
-from twolink_pin.time_step import rk4_amplification
+from twolink_pin.model.parameters import Spring
+from twolink_pin.simulation.motion import simulate
+from twolink_pin.simulation.time_step import rk4_amplification
+from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 

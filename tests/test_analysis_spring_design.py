@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm
-from twolink_pin import closed_form as cf
 from twolink_pin.analysis import design_springs, pose_grid, quintic, sinusoid
-from twolink_pin.shipped import PAPER_SPRINGS
+from twolink_pin.reference import closed_form as cf
+from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 PAPER = TwoLinkParameters.paper()
 

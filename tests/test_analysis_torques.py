@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from twolink_pin import StateError, TwoLinkParameters, load_arm
-from twolink_pin import closed_form as cf
 from twolink_pin.analysis import (
     compare_torques,
     from_trajectory,
@@ -18,8 +17,9 @@ from twolink_pin.analysis import (
     torque_profile,
 )
 from twolink_pin.analysis.torques import positive_part_integral
-from twolink_pin.shipped import PAPER_SPRINGS
-from twolink_pin.simulation import simulate
+from twolink_pin.reference import closed_form as cf
+from twolink_pin.simulation.motion import simulate
+from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 PAPER = TwoLinkParameters.paper()
 

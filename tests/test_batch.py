@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import BatchTrajectory, Spring, StateError, TwoLinkParameters, closed_form, load_arm, simulate_batch
-from twolink_pin.batch import INTEGRATORS, ClosedFormBackend, PinocchioBackend, chunk_rows
-from twolink_pin.simulation import simulate
+from twolink_pin import BatchTrajectory, Spring, StateError, TwoLinkParameters, load_arm, simulate_batch
+from twolink_pin.reference import closed_form
+from twolink_pin.simulation.batch import INTEGRATORS, ClosedFormBackend, PinocchioBackend, chunk_rows
+from twolink_pin.simulation.motion import simulate
 
 BACKENDS = ("compiled", "closed-form", "pinocchio")
 SPRINGS = (Spring(40.0, math.pi / 2.0), Spring(15.0, 0.3))  # [N m/rad], [rad]
@@ -88,7 +89,7 @@ def test_pinocchio_backend_on_a_urdf_arm_of_six_joints_matches_simulate():
 
 
 def test_auto_picks_the_compiled_kernels_for_the_two_link_parameters_unless_an_observer_needs_python(spring_arm):
-    from twolink_pin.batch import StepObserver
+    from twolink_pin.simulation.batch import StepObserver
 
     q0, v0 = _states(2)
     assert simulate_batch(spring_arm, q0, v0, 0.01, dt=1e-3).backend == "compiled"
@@ -123,7 +124,7 @@ def test_chunked_and_unchunked_runs_are_identical(spring_arm, backend):
 def test_closed_form_chunks_on_threads_give_the_same_result_and_an_observer_stays_on_the_caller(spring_arm):
     import threading
 
-    from twolink_pin.batch.backends import CLOSED_FORM_MIN_ROWS_PER_THREAD as MIN_ROWS
+    from twolink_pin.simulation.batch.backends import CLOSED_FORM_MIN_ROWS_PER_THREAD as MIN_ROWS
 
     small = simulate_batch(spring_arm, *_states(MIN_ROWS + 10, seed=8), 0.002, dt=1e-3, backend="closed-form",
                            threads=2)

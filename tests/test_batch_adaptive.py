@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
-from twolink_pin.batch import limits, simulate_batch
 from twolink_pin.errors import StateError
+from twolink_pin.simulation.batch import limits, simulate_batch
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ import pytest
 import zmq
 
 from twolink_pin import TwoLinkParameters, load_arm
-from twolink_pin.simulation import simulate
+from twolink_pin.simulation.motion import simulate
 
 from .cli_processes import DEADLINE, Cli, free_port, listening, wait_gone
 

@@ -1,5 +1,5 @@
 """The closed form of SPEC.md section 2 against a sympy Euler-Lagrange derivation from
-positions (twolink_pin.symbolic): this is what proves the corrected equations."""
+positions (twolink_pin.reference.symbolic): this is what proves the corrected equations."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from twolink_pin import closed_form as cf
-from twolink_pin.symbolic import derive_equations, errata_evidence
+from twolink_pin.reference import closed_form as cf
+from twolink_pin.reference.symbolic import derive_equations, errata_evidence
 
 from .conftest import random_parameters, random_springs
 

@@ -12,11 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import Spring, StateError, TwoLinkParameters, closed_form, load_arm, simulate_batch
-from twolink_pin.batch import INTEGRATORS, CompiledBackend, StepObserver
-from twolink_pin.compiled.batch import batch_accelerations, integrate
-from twolink_pin.compiled.two_link import derivative, packed_parameters
-from twolink_pin.simulation import simulate
+from twolink_pin import Spring, StateError, TwoLinkParameters, load_arm, simulate_batch
+from twolink_pin.reference import closed_form
+from twolink_pin.simulation.batch import INTEGRATORS, CompiledBackend, StepObserver
+from twolink_pin.simulation.compiled.batch import batch_accelerations, integrate
+from twolink_pin.simulation.compiled.two_link import derivative, packed_parameters
+from twolink_pin.simulation.motion import simulate
 
 from .conftest import random_parameters, random_springs
 

@@ -1,4 +1,4 @@
-"""The compiled DOP853 (twolink_pin.compiled.dop853) against SciPy's DOP853 on the same
+"""The compiled DOP853 (twolink_pin.simulation.compiled.dop853) against SciPy's DOP853 on the same
 problem, and ``simulate``'s compiled path against its SciPy path on Pinocchio."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import scipy.integrate
 
 from tests.conftest import random_parameters, random_springs
 from twolink_pin import TwoLinkParameters, load_arm, simulate
-from twolink_pin.closed_form import state_derivative
-from twolink_pin.compiled.dop853 import DOP_FINISHED, DOP_WORK_LIMIT, dop853_two_link
-from twolink_pin.compiled.two_link import packed_parameters
 from twolink_pin.errors import SimulationError, StateError
+from twolink_pin.reference.closed_form import state_derivative
+from twolink_pin.simulation.compiled.dop853 import DOP_FINISHED, DOP_WORK_LIMIT, dop853_two_link
+from twolink_pin.simulation.compiled.two_link import packed_parameters
 
 
 def _scipy_samples(p, passive, y0, t_final, times, rtol, atol, **options):  # noqa: ANN001, ANN202
@@ -102,7 +102,7 @@ def test_simulate_compiled_equals_simulate_on_pinocchio() -> None:
 
 
 def test_auto_picks_the_compiled_path_only_where_it_applies(monkeypatch: pytest.MonkeyPatch) -> None:
-    import twolink_pin.simulation as simulation
+    import twolink_pin.simulation.motion as simulation
 
     used: list[bool] = []
     real = simulation._simulate_compiled

@@ -8,12 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import TwoLinkParameters, closed_form
-from twolink_pin.compiled.ode45 import ode45_two_link
-from twolink_pin.compiled.two_link import derivative, derivative_printed, packed_parameters, packed_printed
+from twolink_pin import TwoLinkParameters
 from twolink_pin.errors import SolverError
-from twolink_pin.matlab import ode45
+from twolink_pin.reference import closed_form
 from twolink_pin.reproduce.forensics import printed_state_derivative
+from twolink_pin.simulation.compiled.ode45 import ode45_two_link
+from twolink_pin.simulation.compiled.two_link import derivative, derivative_printed, packed_parameters, packed_printed
+from twolink_pin.simulation.matlab import ode45
 
 
 def _random_arm(rng):

@@ -99,7 +99,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_graph_is_read():
     graph = import_graph()
-    assert "twolink_pin.arm" in graph["twolink_pin.simulation"]
+    assert "twolink_pin.model.arm" in graph["twolink_pin.simulation.motion"]
     assert "twolink_pin.viz.live" in graph and "twolink_pin.benchmarks.suite" in graph
 
 

@@ -1,4 +1,4 @@
-"""twolink_pin.matlab.ode45 against things that do not come from it.
+"""twolink_pin.simulation.matlab.ode45 against things that do not come from it.
 
 * Published MATLAB output (Stats lines and the row count of ``[t, y]``).
 * A second ode45 written here from the published formulas: the Dormand-Prince 5(4)
@@ -6,7 +6,7 @@
   Reichelt, SIAM J. Sci. Comput. 18, 1997) typed in below as exact fractions and
   checked against the Runge-Kutta order conditions, and the step-size rules of
   Shampine & Reichelt / the documented behaviour of ode45.  Nothing of it is imported
-  from twolink_pin.matlab.
+  from twolink_pin.simulation.matlab.
 * Exact solutions (linear systems, y' = y^2, quadratures).
 
 None of the expected values is the module's own earlier output.
@@ -23,9 +23,9 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy.linalg import expm
 
-from twolink_pin import matlab
 from twolink_pin.errors import SolverError, TwoLinkError, TwoLinkWarning
-from twolink_pin.matlab import ntrp45, ode45
+from twolink_pin.simulation import matlab
+from twolink_pin.simulation.matlab import ntrp45, ode45
 
 EPS = float(np.finfo(float).eps)
 

@@ -11,9 +11,10 @@ import threading
 import pinocchio as pin
 import pytest
 
-from twolink_pin import TwoLinkParameters, _native_output
-from twolink_pin._native_output import capture_stderr
-from twolink_pin.urdf_writer import twolink_urdf
+from twolink_pin import TwoLinkParameters
+from twolink_pin.urdf_io import _native_output
+from twolink_pin.urdf_io._native_output import capture_stderr
+from twolink_pin.urdf_io.writer import twolink_urdf
 
 
 def _bad_urdf(joint: str = "joint1") -> str:

@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
-from twolink_pin import closed_form as cf
 from twolink_pin.numbers import parse_number
-from twolink_pin.urdf_writer import twolink_urdf
+from twolink_pin.reference import closed_form as cf
+from twolink_pin.urdf_io.writer import twolink_urdf
 
 finite = dict(allow_nan=False, allow_infinity=False)
 length = st.floats(0.05, 5.0, **finite)

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import twolink_pin
-from twolink_pin import ParameterError, Spring, StateError, TwoLinkParameters, closed_form, load_arm
-from twolink_pin.shipped import shipped_urdf_path
+from twolink_pin import ParameterError, Spring, StateError, TwoLinkParameters, load_arm
+from twolink_pin.reference import closed_form
 from twolink_pin.sweep.grid import PointList
+from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 P = TwoLinkParameters.paper("slender-rod")
 

@@ -13,14 +13,15 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, closed_form, load_arm, simulate
+from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, load_arm, simulate
 from twolink_pin.cli import main
-from twolink_pin.matlab import ode45
+from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import report as report_section
 from twolink_pin.reproduce import reproduce
 from twolink_pin.reproduce.chaos import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
 from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
+from twolink_pin.simulation.matlab import ode45
 
 Q0 = (math.pi / 3, math.pi / 4)
 #: SPEC.md section 4 (the paper's printed values, the reproduction target).

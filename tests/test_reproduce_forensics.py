@@ -9,8 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import TwoLinkParameters, closed_form
+from twolink_pin import TwoLinkParameters
 from twolink_pin.errors import OutputPathError
+from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import chaos, errata, forensics, report, reproduce, verdict
 from twolink_pin.reproduce.paper import paper_energy_inconsistency
 

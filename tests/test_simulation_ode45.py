@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import StateError, TwoLinkParameters, closed_form, load_arm, simulate
+from twolink_pin import StateError, TwoLinkParameters, load_arm, simulate
 from twolink_pin.cli import main
-from twolink_pin.matlab import ode45
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.reference import closed_form
+from twolink_pin.simulation.matlab import ode45
+from twolink_pin.simulation.trajectory import Trajectory
 
 Q0, V0 = (math.pi / 3, math.pi / 4), (0.0, 0.0)
 

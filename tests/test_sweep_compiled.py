@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
-from twolink_pin import batch as batch_module
+from twolink_pin.simulation import batch as batch_module
 from twolink_pin.sweep import grid_study
 from twolink_pin.sweep.compute import compute_points
 from twolink_pin.sweep.runner import _warm_up

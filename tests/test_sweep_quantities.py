@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from twolink_pin import TwoLinkParameters, closed_form, load_arm
-from twolink_pin.batch import simulate_batch
+from twolink_pin import TwoLinkParameters, load_arm
+from twolink_pin.reference import closed_form
+from twolink_pin.simulation.batch import simulate_batch
 from twolink_pin.sweep import StepObserver, energy_drift, grid_study
 from twolink_pin.sweep.compute import compute_points
 

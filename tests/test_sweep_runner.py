@@ -16,8 +16,8 @@ pytest.importorskip("zarr", reason="the sweep extra (zarr) is not installed")
 from distributed import Client, LocalCluster
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
-from twolink_pin.batch import simulate_batch
 from twolink_pin.cli import main
+from twolink_pin.simulation.batch import simulate_batch
 from twolink_pin.sweep import (
     ClusterError,
     StepObserver,

@@ -11,8 +11,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from twolink_pin import Trajectory, TrajectoryFileError, TwoLinkParameters, load_arm, simulate, trajectory_io
-from twolink_pin.trajectory_io import json_depth
+from twolink_pin import Trajectory, TrajectoryFileError, TwoLinkParameters, load_arm, simulate
+from twolink_pin.simulation import trajectory_io
+from twolink_pin.simulation.trajectory_io import json_depth
 
 
 @pytest.fixture(scope="module")

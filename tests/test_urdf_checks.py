@@ -17,7 +17,7 @@ import pytest
 
 from tests.urdf_edits import JOINT2_END, gazebo, paper, revolute, swap
 from twolink_pin import URDFError, URDFWarning, load_arm
-from twolink_pin.urdf_reader import read_urdf, triangle_violation
+from twolink_pin.urdf_io.reader import read_urdf, triangle_violation
 
 GOOD = paper()
 

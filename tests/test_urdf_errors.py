@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import ParameterError, StateError, TwoLinkError, TwoLinkParameters, URDFError, load_arm
-from twolink_pin.urdf_writer import twolink_urdf
+from twolink_pin.urdf_io.writer import twolink_urdf
 
 GOOD = twolink_urdf(TwoLinkParameters.paper())
 

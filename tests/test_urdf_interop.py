@@ -13,8 +13,8 @@ import pytest
 
 from twolink_pin import URDFError, load_arm
 from twolink_pin.cli import main
-from twolink_pin.energy import Energy, welded_gravity_energy
-from twolink_pin.urdf_reader import read_urdf
+from twolink_pin.model.energy import Energy, welded_gravity_energy
+from twolink_pin.urdf_io.reader import read_urdf
 
 G = 9.81
 

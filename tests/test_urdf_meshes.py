@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from twolink_pin import URDFError, URDFWarning, load_arm
-from twolink_pin.simulation import simulate
-from twolink_pin.urdf_meshes import resolve_mesh
+from twolink_pin.simulation.motion import simulate
+from twolink_pin.urdf_io.meshes import resolve_mesh
 
 MARKER = b"not-for-the-page-5b0e"
 TRIANGLE = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n"

@@ -12,9 +12,9 @@ import pinocchio as pin
 import pytest
 
 from twolink_pin import TwoLinkParameters, URDFError
-from twolink_pin._native_output import capture_stderr
-from twolink_pin.urdf_reader import read_urdf, urdf_number
-from twolink_pin.urdf_writer import twolink_urdf
+from twolink_pin.urdf_io._native_output import capture_stderr
+from twolink_pin.urdf_io.reader import read_urdf, urdf_number
+from twolink_pin.urdf_io.writer import twolink_urdf
 
 GOOD = twolink_urdf(TwoLinkParameters.paper())
 

@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
-from twolink_pin.simulation import simulate
+from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz import LiveViewer, export_html, play
 from twolink_pin.viz.browser import Browser, find_chromium
 from twolink_pin.viz.scene import TIME_PATH, ArmScene, Command

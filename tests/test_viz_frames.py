@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 import umsgpack
 
-from twolink_pin import Spring, TwoLinkParameters, closed_form, load_arm
-from twolink_pin.simulation import simulate
+from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin.reference import closed_form
+from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz import TrajectoryMismatchError, VizError, VizWarning, export_html
 from twolink_pin.viz.animation import frame_times, make_frames
 from twolink_pin.viz.html import page_html

@@ -18,7 +18,7 @@ import zmq
 
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.cli import main
-from twolink_pin.simulation import simulate
+from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz import (
     BrowserTimeoutError,
     LiveViewer,

@@ -16,7 +16,7 @@ import pytest
 
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.errors import TrajectoryFileError, ViewerServerError, VizError
-from twolink_pin.simulation import simulate
+from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz import LiveViewer, show
 from twolink_pin.viz.browser import Browser, find_chromium
 

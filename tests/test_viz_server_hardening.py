@@ -31,7 +31,7 @@ import pytest
 
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.errors import StateError, ViewerServerError, VizError
-from twolink_pin.simulation import simulate
+from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz import LiveViewer, play
 from twolink_pin.viz._server import allowed_hosts, host_allowed
 from twolink_pin.viz.live import check_port, check_timeout, check_zmq_url

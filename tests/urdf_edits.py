@@ -13,7 +13,7 @@ JOINT2_END = '<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"'
 def paper() -> str:
     """The paper's two-link arm as the URDF writer writes it (written on first use)."""
     from twolink_pin import TwoLinkParameters
-    from twolink_pin.urdf_writer import twolink_urdf
+    from twolink_pin.urdf_io.writer import twolink_urdf
 
     return twolink_urdf(TwoLinkParameters.paper())
 

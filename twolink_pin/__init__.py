@@ -6,9 +6,6 @@ Start with :func:`load_arm` (a URDF path or text, :class:`TwoLinkParameters`, or
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .arm import Arm
-from .batch import BatchTrajectory, simulate_batch
-from .energy import Energy
 from .errors import (
     ParameterError,
     PhysicsWarning,
@@ -20,10 +17,13 @@ from .errors import (
     URDFError,
     URDFWarning,
 )
-from .loading import load_arm
-from .parameters import INERTIA_READINGS, Spring, TwoLinkParameters
-from .simulation import simulate
-from .trajectory import Trajectory, TrajectoryMetadata
+from .model.arm import Arm
+from .model.energy import Energy
+from .model.parameters import INERTIA_READINGS, Spring, TwoLinkParameters
+from .simulation.batch import BatchTrajectory, simulate_batch
+from .simulation.motion import simulate
+from .simulation.trajectory import Trajectory, TrajectoryMetadata
+from .urdf_io.loading import load_arm
 
 try:  # one version, pyproject.toml's, read from the installed metadata
     __version__ = version("twolink-pin")

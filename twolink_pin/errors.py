@@ -154,7 +154,7 @@ class ClusterError(TwoLinkError, RuntimeError):
 
 
 class StopIntegration(TwoLinkError):  # noqa: N818 - a signal to stop, not an error
-    """Raised by the right-hand side given to :func:`twolink_pin.matlab.ode45` to end the
+    """Raised by the right-hand side given to :func:`twolink_pin.simulation.matlab.ode45` to end the
     integration early: ode45 returns what it has computed so far, with
     ``stats.success`` False and this exception's text as its message (a terminal event,
     in MATLAB's terms).  :func:`twolink_pin.simulate` uses it for its work limits."""

@@ -24,7 +24,7 @@ import umsgpack
 
 from twolink_pin.checks import FloatArray
 from twolink_pin.errors import VizError, VizWarning
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.simulation.trajectory import Trajectory
 
 from .scene import ArmScene, Command, coil_colour
 

@@ -22,9 +22,9 @@ import meshcat
 import numpy as np
 
 from twolink_pin._atomic import write_bytes
-from twolink_pin.arm import Arm
 from twolink_pin.errors import VizError
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.model.arm import Arm
+from twolink_pin.simulation.trajectory import Trajectory
 
 from .animation import DEFAULT_FPS, Frames, animation_command, make_frames, pack
 from .scene import TRAIL_PATH, ArmScene, Command, set_object, trail_object

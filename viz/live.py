@@ -47,10 +47,10 @@ import numpy as np
 import umsgpack
 import zmq
 
-from twolink_pin.arm import Arm
 from twolink_pin.checks import positive
 from twolink_pin.errors import BrowserTimeoutError, ViewerServerError, VizError
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.model.arm import Arm
+from twolink_pin.simulation.trajectory import Trajectory
 
 if TYPE_CHECKING:
     import IPython.display

@@ -24,9 +24,9 @@ import html
 import os
 from typing import TYPE_CHECKING, Protocol
 
-from twolink_pin.arm import Arm
 from twolink_pin.errors import VizError
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.model.arm import Arm
+from twolink_pin.simulation.trajectory import Trajectory
 
 from .animation import DEFAULT_FPS
 from .html import page_html

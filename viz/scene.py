@@ -27,9 +27,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from twolink_pin.arm import Arm
 from twolink_pin.checks import FloatArray
 from twolink_pin.errors import TrajectoryMismatchError, VizError
+from twolink_pin.model.arm import Arm
 
 ROOT = "/meshcat/arm"
 TRAIL_PATH = "/meshcat/overlay/tip_trail"

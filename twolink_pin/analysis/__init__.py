@@ -7,9 +7,9 @@ One module per concept: :mod:`.statics`, :mod:`.equilibria`, :mod:`.linearisatio
 :mod:`.report` (the ``twolink reproduce`` section) build on them.
 """
 
-from ..linearisation import LinearModel, linearise
-from ..statics import HoldingTorque, holding_torque, potential_hessian, static_residual
-from ..time_step import (
+from ..model.linearisation import LinearModel, linearise
+from ..model.statics import HoldingTorque, holding_torque, potential_hessian, static_residual
+from ..simulation.time_step import (
     TimeStepAdvice,
     check_time_step,
     rk4_stability_radius,

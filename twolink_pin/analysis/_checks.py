@@ -8,8 +8,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..errors import ParameterError, StateError
+from ..model.arm import Arm
 
 #: Bounds of a design variable: one (lo, hi) for every joint, a (lo, hi) or None per
 #: joint, or a mapping joint -> (lo, hi); ``None`` in a pair or for all is unbounded.

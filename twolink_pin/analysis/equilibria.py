@@ -29,10 +29,10 @@ import pinocchio as pin
 import scipy.stats.qmc
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray, joint_vector
 from ..errors import PhysicsWarning, StateError
-from ..statics import potential_energy, potential_hessian, static_residual
+from ..model.arm import Arm
+from ..model.statics import potential_energy, potential_hessian, static_residual
 from ._checks import angle_box
 
 DEFAULT_SPACING = math.pi / 6.0  # [rad] between grid starting points

@@ -1,4 +1,4 @@
-r"""A :class:`~twolink_pin.trajectory.Trajectory` that shows each mode shape in turn.
+r"""A :class:`~twolink_pin.simulation.trajectory.Trajectory` that shows each mode shape in turn.
 
 Mode ``k`` is animated as :math:`q(t) = \bar q + A\,\phi_k \sin(2\pi t / T_d)` for a few
 cycles, with a short rest between modes.  ``T_d`` is a display period (the same for
@@ -14,10 +14,10 @@ from dataclasses import asdict
 
 import numpy as np
 
-from ..arm import Arm
 from ..checks import positive
-from ..energy import Energy
-from ..trajectory import Trajectory, TrajectoryMetadata
+from ..model.arm import Arm
+from ..model.energy import Energy
+from ..simulation.trajectory import Trajectory, TrajectoryMetadata
 from .modes import ModalAnalysis
 
 

@@ -25,10 +25,10 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from ..arm import Arm
 from ..checks import FloatArray
-from ..linearisation import LinearModel, linearise
-from ..statics import potential_hessian
+from ..model.arm import Arm
+from ..model.linearisation import LinearModel, linearise
+from ..model.statics import potential_hessian
 
 
 @dataclass(frozen=True)

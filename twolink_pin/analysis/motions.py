@@ -7,7 +7,7 @@ for a set of poses held at rest).  Makers:
 - :func:`quintic`: point-to-point, rest to rest,
   :math:`q(t) = q_a + (q_b - q_a)(10 s^3 - 15 s^4 + 6 s^5)`, :math:`s = t / T`;
 - :func:`sinusoid`: :math:`q(t) = c + A \sin(2\pi f t + \varphi)` per joint;
-- :func:`from_trajectory`: a recorded :class:`~twolink_pin.trajectory.Trajectory`;
+- :func:`from_trajectory`: a recorded :class:`~twolink_pin.simulation.trajectory.Trajectory`;
 - :func:`poses` and :func:`pose_grid`: poses to hold (``v = a = 0``), e.g. for gravity
   balancing.
 
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray, integer, positive
 from ..errors import StateError
-from ..trajectory import Trajectory
+from ..model.arm import Arm
+from ..simulation.trajectory import Trajectory
 
 
 @dataclass(frozen=True)

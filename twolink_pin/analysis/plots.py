@@ -11,9 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._atomic import atomic_write
-from ..arm import Arm
 from ..errors import OutputPathError
-from ..statics import potential_energy
+from ..model.arm import Arm
+from ..model.statics import potential_energy
 from .equilibria import Equilibrium
 from .modes import ModalAnalysis
 from .torques import TorqueProfile

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ..arm import Arm
-from ..loading import load_arm
-from ..parameters import InertiaReading, TwoLinkParameters
-from ..shipped import PAPER_SPRINGS
-from ..time_step import TimeStepAdvice, time_step_advice
+from ..model.arm import Arm
+from ..model.parameters import InertiaReading, TwoLinkParameters
+from ..simulation.time_step import TimeStepAdvice, time_step_advice
+from ..urdf_io.loading import load_arm
+from ..urdf_io.shipped import PAPER_SPRINGS
 from .equilibria import Equilibrium, find_equilibria
 from .modes import ModalAnalysis, modal_analysis
 from .motions import pose_grid, quintic

@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from ..arm import Arm
 from ..checks import FloatArray
-from ..parameters import Spring
+from ..model.arm import Arm
+from ..model.parameters import Spring
 from ._checks import BoundsArg, interval_bounds
 from .motions import Motion
 from .torques import TorqueProfile, passive_free_torque, profile_from_torque
@@ -155,14 +155,14 @@ def design_springs(
             a mapping joint -> pair; ``None`` entries are unbounded. Default ``[0, inf)``.
         rest_angle_bounds: ``(lo, hi)`` [rad], same forms; default ``(-2 pi, 2 pi)``.
         references: Extra spring sets to compare with, by label. ``"no springs"``,
-            ``"paper springs"`` (:data:`~twolink_pin.shipped.PAPER_SPRINGS`, two-joint
+            ``"paper springs"`` (:data:`~twolink_pin.urdf_io.shipped.PAPER_SPRINGS`, two-joint
             arms) and ``"arm's springs"`` (when it has any) are always added.
 
     Raises:
         StateError: the motion's joint count differs from the arm's.
         ParameterError: a lower bound above its upper bound, or a negative stiffness bound.
     """
-    from ..shipped import PAPER_SPRINGS
+    from ..urdf_io.shipped import PAPER_SPRINGS
 
     motion.check_arm(arm)
     kb = interval_bounds(arm, stiffness_bounds, "stiffness_bounds", lower_limit=0.0, unit=" N m/rad")

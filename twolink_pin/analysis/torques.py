@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arm import Arm
 from ..checks import FloatArray
+from ..model.arm import Arm
 from .motions import Motion
 
 

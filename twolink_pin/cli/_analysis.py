@@ -17,11 +17,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._atomic import check_output_name, write_text
-from ..arm import Arm
 from ..checks import json_compatible
 from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
-from ..loading import load_arm
+from ..model.arm import Arm
 from ..numbers import parse_number as number
+from ..urdf_io.loading import load_arm
 from ._common import add_arm_arguments, arm_overrides, resolve_source
 from ._common import parse_vector as vector
 
@@ -128,7 +128,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None, *, max_samples
                              f"{nv} ({', '.join(arm.joint_names)})", name="--motion", value=spec)
         return motions.pose_grid(box, counts, max_samples=limit)
     if kind in ("file", "run"):
-        from ..trajectory import Trajectory
+        from ..simulation.trajectory import Trajectory
 
         return motions.from_trajectory(Trajectory.load(rest, arm))
     raise ParameterError(f"--motion {spec!r}: unknown kind {kind!r}; expected quintic, sine, poses or file",

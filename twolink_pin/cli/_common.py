@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
+from ..model.parameters import Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
-from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
 
 def resolve_source(text: str) -> Any:
@@ -71,7 +71,7 @@ def run_output(text: str) -> Path:
     Raises:
         TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
     """
-    from ..trajectory_io import SUFFIXES
+    from ..simulation.trajectory_io import SUFFIXES
 
     out = Path(text)
     if out.suffix.lower() not in SUFFIXES:

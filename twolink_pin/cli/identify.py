@@ -11,7 +11,7 @@ from .._atomic import atomic_write
 from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
-from ..loading import load_arm
+from ..urdf_io.loading import load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
 
 
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         recording = Recording.load(args.log)
         reference = None
         if recording.v is not None:  # a simulated log: its metadata names the arm that made it
-            from ..trajectory import Trajectory
+            from ..simulation.trajectory import Trajectory
 
             reference = Trajectory.load(args.log).arm()
         if args.noise is not None:

@@ -8,10 +8,10 @@ import warnings
 
 import numpy as np
 
-from ..arm import Arm
-from ..energy import welded_gravity_energy
-from ..loading import load_arm
-from ..urdf_reader import WORLD_LINK, read_urdf
+from ..model.arm import Arm
+from ..model.energy import welded_gravity_energy
+from ..urdf_io.loading import load_arm
+from ..urdf_io.reader import WORLD_LINK, read_urdf
 from ._common import add_arm_arguments, arm_overrides
 
 

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ..arm import Arm
+from ..model.arm import Arm
 from ._analysis import (
     add_common,
     arm_header,
@@ -70,7 +70,7 @@ def _poses(arm: Arm, at: str | None) -> tuple[list[np.ndarray], list[str]]:
 def run(args: argparse.Namespace) -> int:
     """Print the modes and RK4 step advice per pose (--plot, --json write them; --view, --html show them); exit 0."""
     from ..analysis import modal_analysis
-    from ..time_step import time_step_advice
+    from ..simulation.time_step import time_step_advice
 
     arm = load(args)
     accuracy = number(args.accuracy, "--accuracy")

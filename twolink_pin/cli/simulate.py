@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import StateError, TrajectoryFileError
-from ..loading import load_arm
-from ..simulation import MATLAB_ODE45, METHODS, simulate
-from ..trajectory_io import SUFFIXES
+from ..simulation.motion import MATLAB_ODE45, METHODS, simulate
+from ..simulation.trajectory_io import SUFFIXES
+from ..urdf_io.loading import load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad], the paper's Section 5 initial angles

@@ -198,8 +198,8 @@ def _read_points(path: str, max_points: int) -> PointList:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..loading import load_arm
     from ..sweep import Study, run_study
+    from ..urdf_io.loading import load_arm
 
     if args.retries < 0:
         raise ParameterError(f"--retries must be >= 0, got {args.retries}", name="--retries", value=args.retries)

@@ -6,7 +6,7 @@ import argparse
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from ..arm import Arm
+from ..model.arm import Arm
 from ._analysis import (
     add_common,
     add_motion_arguments,

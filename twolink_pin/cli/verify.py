@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..verification import all_agreements
+from ..reference.verification import all_agreements
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -87,8 +87,8 @@ def check_options(args: argparse.Namespace) -> None:
 @stop_on_signals()
 def run(args: argparse.Namespace) -> int:
     """Show a saved run in the browser (live, until stopped) or write it as one HTML page; exit status 0."""
-    from ..loading import load_arm
-    from ..trajectory import Trajectory
+    from ..simulation.trajectory import Trajectory
+    from ..urdf_io.loading import load_arm
     from ._common import resolve_source
 
     check_options(args)

@@ -8,7 +8,7 @@ A controller computes its control law, then clips each joint's torque to
 
     \tau = \mathrm{clip}\bigl(\tau_{law}(t, q, \dot q), -\tau^{max}, \tau^{max}\bigr)
 
-``controller(t, q, v)`` is the :data:`~twolink_pin.simulation.TorqueFunction` that
+``controller(t, q, v)`` is the :data:`~twolink_pin.simulation.motion.TorqueFunction` that
 :func:`twolink_pin.simulate` takes; ``controller.batch(t, q, v)`` does the same for
 ``(B, nv)`` arrays (for :func:`~twolink_pin.control.batch.simulate_closed_loop_batch`).
 Controllers hold no state between calls, so calls in any order (an adaptive
@@ -23,9 +23,9 @@ from abc import ABC, abstractmethod
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray
 from ..errors import SimulationError
+from ..model.arm import Arm
 from .gains import torque_limits
 
 

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
-from ..batch.backends import ClosedFormBackend, PinocchioBackend
 from ..checks import FloatArray, integer, positive
 from ..errors import StateError
+from ..model.arm import Arm
+from ..simulation.batch.backends import ClosedFormBackend, PinocchioBackend
 from .base import Controller
 
 #: The most motion-steps (motions x RK4 steps) one closed-loop batch may take: about a

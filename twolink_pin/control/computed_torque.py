@@ -25,8 +25,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..analysis.motions import Motion
-from ..arm import Arm
 from ..checks import FloatArray
+from ..model.arm import Arm
 from .base import Controller
 from .gains import check_holdable, gain_matrix
 from .reference import Reference

@@ -2,7 +2,7 @@ r"""LQR about an equilibrium, or about any pose held by a constant torque.
 
 About the state :math:`\bar x = (\bar q, 0)` held by :math:`\bar\tau = G(\bar q) + K(\bar q - q_0)`
 the arm is :math:`\delta\dot x = A\,\delta x + B\,\delta\tau`
-(:func:`twolink_pin.linearisation.linearise`: ABA derivatives, springs and dampers
+(:func:`twolink_pin.model.linearisation.linearise`: ABA derivatives, springs and dampers
 included).  The continuous-time LQR minimises
 :math:`\int_0^\infty \delta x^T Q\,\delta x + \delta\tau^T R\,\delta\tau\,dt`:
 
@@ -24,10 +24,10 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray, joint_vector
 from ..errors import ParameterError
-from ..linearisation import LinearModel, linearise
+from ..model.arm import Arm
+from ..model.linearisation import LinearModel, linearise
 from .base import Controller
 from .gains import check_holdable, gain_matrix
 

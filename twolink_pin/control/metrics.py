@@ -1,6 +1,6 @@
 r"""What a closed-loop run cost and how well it tracked: from the run's own samples and ledger.
 
-For a :class:`~twolink_pin.trajectory.Trajectory` driven by a controller, per joint ``i``:
+For a :class:`~twolink_pin.simulation.trajectory.Trajectory` driven by a controller, per joint ``i``:
 
 - tracking error :math:`e_i(t) = q_{ref,i}(t) - q_i(t)`: its maximum, RMS and final value [rad];
 - torque: peak :math:`\max_t |\tau_i|` and RMS [N m];
@@ -23,10 +23,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..analysis.torques import positive_part_integral
-from ..arm import Arm
 from ..checks import FloatArray, json_compatible
-from ..simulation import simulate
-from ..trajectory import Trajectory
+from ..model.arm import Arm
+from ..simulation.motion import simulate
+from ..simulation.trajectory import Trajectory
 from .base import Controller
 
 ReferenceFunction = Callable[[float], FloatArray]

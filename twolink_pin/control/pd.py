@@ -23,9 +23,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray, joint_vector
 from ..errors import ParameterError
+from ..model.arm import Arm
 from .base import Controller
 from .gains import check_holdable, gain_matrix
 

@@ -6,7 +6,7 @@ spring, damping and friction columns), :mod:`.base_parameters` (QR with column
 pivoting: what joint motion can determine), :mod:`.filtering` (Savitzky-Golay
 derivatives), :mod:`.recording` (logs), :mod:`.estimate` (least squares, standard
 errors, excitation checks, the scale of free motions), :mod:`.result` (the table and the
-identified :class:`~twolink_pin.arm.Arm`), :mod:`.urdf` (writing it), :mod:`.excitation`
+identified :class:`~twolink_pin.model.arm.Arm`), :mod:`.urdf` (writing it), :mod:`.excitation`
 (motions that excite every parameter) and :mod:`.validation` (prediction of held-out
 motion).  See ``docs/identify.md``.
 """

@@ -32,8 +32,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray
+from ..model.arm import Arm
 from .regressor import Parameter, regressor
 
 #: Relative size of a pivot of R below which a column counts as dependent.

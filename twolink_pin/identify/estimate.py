@@ -54,10 +54,10 @@ import pinocchio as pin
 import scipy.signal
 from numpy.typing import NDArray
 
-from ..arm import Arm
 from ..checks import FloatArray
 from ..errors import ExcitationWarning, IdentificationError, StateError
-from ..trajectory import Trajectory
+from ..model.arm import Arm
+from ..simulation.trajectory import Trajectory
 from .base_parameters import BaseParameters, base_parameters, fixes_scale, identifiable, structural_regressor
 from .filtering import DEFAULT_CUTOFF_HZ, DEFAULT_POLYORDER, sample_rate, savitzky_golay
 from .recording import Recording

@@ -22,8 +22,8 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray, integer, positive
+from ..model.arm import Arm
 from .base_parameters import base_parameters
 from .recording import Recording
 from .regressor import regressor, standard_parameters

@@ -1,7 +1,7 @@
 """A recorded motion to identify from: times, joint angles, optionally motor torques and
 (for simulated logs) exact velocities and accelerations.
 
-Read from a :class:`~twolink_pin.trajectory.Trajectory` or its ``.npz``/``.csv`` file,
+Read from a :class:`~twolink_pin.simulation.trajectory.Trajectory` or its ``.npz``/``.csv`` file,
 or from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
 every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments).
 """
@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, integer, positive
 from ..errors import StateError, TrajectoryFileError
-from ..trajectory import Trajectory
-from ..trajectory_io import FORMAT
+from ..simulation.trajectory import Trajectory
+from ..simulation.trajectory_io import FORMAT
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3

@@ -30,9 +30,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray
 from ..errors import IdentificationError
+from ..model.arm import Arm
 
 #: The ten inertial parameters of one body, Pinocchio's order, with units.
 INERTIAL_KINDS: tuple[tuple[str, str], ...] = (

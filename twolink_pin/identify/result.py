@@ -10,11 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..arm import Arm
 from ..checks import FloatArray
 from ..errors import IdentificationError, URDFWarning
-from ..loading import load_arm
-from ..parameters import Spring
+from ..model.arm import Arm
+from ..model.parameters import Spring
+from ..urdf_io.loading import load_arm
 from .regressor import Parameter, parameter_values
 from .urdf import identified_urdf
 

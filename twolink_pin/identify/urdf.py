@@ -14,9 +14,9 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..arm import Arm
 from ..checks import FloatArray
 from ..errors import IdentificationError
+from ..model.arm import Arm
 
 
 def _fixed_descendants(root: ET.Element, link: str) -> list[str]:

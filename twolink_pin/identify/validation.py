@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.interpolate
 
-from ..arm import Arm
 from ..checks import FloatArray, positive
-from ..simulation import simulate
+from ..model.arm import Arm
+from ..simulation.motion import simulate
 from .filtering import DEFAULT_CUTOFF_HZ, DEFAULT_POLYORDER, sample_rate, savitzky_golay
 from .recording import Recording
 

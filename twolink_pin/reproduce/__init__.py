@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import OutputPathError
-from ..parameters import InertiaReading
+from ..model.parameters import InertiaReading
 from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
 from .forensics import verdict as forensics_verdict
 from .runs import Context, Run, Section, SectionResult, free_runs

@@ -26,12 +26,12 @@ import numpy as np
 import pinocchio as pin
 import scipy.integrate
 
-from .. import closed_form
-from ..arm import Arm
-from ..compiled.ode45 import ode45_two_link
-from ..compiled.two_link import packed_parameters
 from ..errors import SimulationError
-from ..simulation import MATLAB_ODE45, simulate
+from ..model.arm import Arm
+from ..reference import closed_form
+from ..simulation.compiled.ode45 import ode45_two_link
+from ..simulation.compiled.two_link import packed_parameters
+from ..simulation.motion import MATLAB_ODE45, simulate
 from .figures import log_axis_values, new_figure, save_figure, time_axis
 from .paper import final_angles_text
 from .runs import PAPER_Q0, PAPER_T_FINAL, PAPER_V0, Context, SectionResult

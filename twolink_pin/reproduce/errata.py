@@ -1,5 +1,5 @@
 """The paper's errata (SPEC.md section 3), each with the evidence this code produced:
-the sympy Euler-Lagrange derivation (:mod:`twolink_pin.symbolic`) for the printed
+the sympy Euler-Lagrange derivation (:mod:`twolink_pin.reference.symbolic`) for the printed
 equations, a simulation of the printed-sign spring for the energy it would inject, and
 the numbers of the table and chaos sections for the inertia and the final angles.
 """
@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from ..parameters import InertiaReading, Spring
-from ..simulation import simulate
-from ..symbolic import errata_evidence
+from ..model.parameters import InertiaReading, Spring
+from ..reference.symbolic import errata_evidence
+from ..simulation.motion import simulate
 from .figures import legend, new_figure, save_figure, time_axis
 from .future_work import ZERO_REST_SPRINGS
 from .paper import final_angles_text

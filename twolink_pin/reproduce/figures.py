@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 
 from .._atomic import atomic_write
 from ..errors import ParameterError
-from ..trajectory import Trajectory
+from ..simulation.trajectory import Trajectory
 from .paper import PAPER_VALUES
 from .runs import (
     Context,

@@ -4,7 +4,7 @@ could have been given, and what the setting found says about the paper's stateme
 The paper ran MATLAB (its Section 5) and printed 921 samples: ode45 with a two-element
 time span returns ``1 + 4 nsteps`` rows, so 921 rows are 230 steps.  ode45 is
 deterministic, so the same equations, initial state and ``odeset`` settings give the
-same numbers, chaos or not (:mod:`twolink_pin.matlab`).  :func:`search` runs ode45 for
+same numbers, chaos or not (:mod:`twolink_pin.simulation.matlab`).  :func:`search` runs ode45 for
 every inertia reading x RelTol x AbsTol of :data:`RTOLS` x :data:`ATOLS` (MATLAB's
 defaults first) and for the equations as derived and, where they differ at the paper's
 parameters, as printed (eqs. 14-15), and scores each run against the paper's published
@@ -13,7 +13,7 @@ its sample count is 921 and every published solver-dependent number
 (:data:`~.paper.SOLVER_DEPENDENT`) rounds to the printed one.
 
 The search integrates the closed form with the compiled ode45
-(:func:`twolink_pin.compiled.ode45.ode45_two_link`, the same steps as the Python one)
+(:func:`twolink_pin.simulation.compiled.ode45.ode45_two_link`, the same steps as the Python one)
 for speed; the setting found is then run again through the library (Pinocchio's ABA in
 ``simulate(method="matlab-ode45")``) and both are reported.
 """
@@ -26,11 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from .. import closed_form
-from ..compiled.ode45 import ode45_two_link
-from ..compiled.two_link import packed_parameters, packed_printed
-from ..parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
-from ..simulation import MATLAB_ODE45, simulate
+from ..model.parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
+from ..reference import closed_form
+from ..simulation.compiled.ode45 import ode45_two_link
+from ..simulation.compiled.two_link import packed_parameters, packed_printed
+from ..simulation.motion import MATLAB_ODE45, simulate
 from .paper import (
     PAPER_SAMPLES,
     PAPER_VALUES,
@@ -163,7 +163,7 @@ def search(readings: Sequence[InertiaReading] = INERTIA_READINGS) -> dict[str, A
         for reading in readings:
             p, forms = arms[reading]
             for equations, constants in forms:
-                # The compiled ode45 takes the same steps as twolink_pin.matlab.ode45 on
+                # The compiled ode45 takes the same steps as twolink_pin.simulation.matlab.ode45 on
                 # the same equations, bit for bit (tests/test_compiled_ode45.py).
                 result = ode45_two_link(constants, [0.0, PAPER_T_FINAL], [*PAPER_Q0, *PAPER_V0], rtol=rtol,
                                         atol=atol, equations=equations)
@@ -394,8 +394,8 @@ def _markdown(data: dict[str, Any]) -> str:
               f"{data['settings_searched']} runs: every inertia reading x RelTol in "
               f"{{{', '.join(f'{r:.0e}' for r in data['rtols'])}}} x AbsTol in "
               f"{{{', '.join(f'{a:.0e}' for a in data['atols'])}}}, MATLAB's defaults first; ode45 as "
-              "`twolink_pin.matlab.ode45` (Refine 4, MaxStep 1 s, initial step from the initial slope). Misses are "
-              "in units of the paper's 4th decimal; a number reproduces when it is within half a unit.", "",
+              "`twolink_pin.simulation.matlab.ode45` (Refine 4, MaxStep 1 s, initial step from the initial slope). "
+              "Misses are in units of the paper's 4th decimal; a number reproduces when it is within half a unit.", "",
               "<details><summary>The whole table</summary>", "",
               "| reading | equations | RelTol | AbsTol | samples | steps | failed | worst miss [units] | worst at | "
               "reproduces |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -3,7 +3,7 @@ angle, velocity and energy plots, and one comparison figure per quantity with th
 
 Two spring sets, on the arm of the reading that reproduces the paper:
 
-* preloaded (eq. 26): :data:`twolink_pin.shipped.PAPER_SPRINGS`, k = (40, 15) N m/rad with
+* preloaded (eq. 26): :data:`twolink_pin.urdf_io.shipped.PAPER_SPRINGS`, k = (40, 15) N m/rad with
   rest angles (pi/2, 0): link 1 is held upright;
 * relaxed at zero: :data:`ZERO_REST_SPRINGS`, k = (20, 10) N m/rad with q0 = 0 (the
   paper's eqs. 24-25 with the sign corrected), stiff enough to matter: each k exceeds the
@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ..parameters import Spring
-from ..shipped import PAPER_SPRINGS
+from ..model.parameters import Spring
+from ..urdf_io.shipped import PAPER_SPRINGS
 from .figures import comparison_figure, paper_figures
 from .runs import Context, Run, SectionResult, paper_arm, paper_run
 
@@ -99,7 +99,7 @@ def section(ctx: Context) -> SectionResult:
            f"the start, U(0) = {u0:.4g} J, is of the order of the free arm's E = {e_free:.4g} J.")
     lines = ["## Future work of the paper: the arm with springs attached", "",
              f"The paper's run (same initial state, 10 s) on the {reading} arm with two spring sets:", "",
-             f"- preloaded (eq. 26): {_describe(PAPER_SPRINGS)} (twolink_pin.shipped.PAPER_SPRINGS);",
+             f"- preloaded (eq. 26): {_describe(PAPER_SPRINGS)} (twolink_pin.urdf_io.shipped.PAPER_SPRINGS);",
              f"- {why}", "",
              "| run | q1 range [rad] | q2 range [rad] | q1' range [rad/s] | q2' range [rad/s] | max T [J] | "
              "E(0) [J] | E drift | spread of T + V [J] | turns of link 1, 2 |",

@@ -16,12 +16,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..arm import Arm
 from ..errors import ParameterError
-from ..loading import load_arm
-from ..parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
-from ..simulation import simulate
-from ..trajectory import Trajectory
+from ..model.arm import Arm
+from ..model.parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
+from ..simulation.motion import simulate
+from ..simulation.trajectory import Trajectory
+from ..urdf_io.loading import load_arm
 from .paper import PAPER_SAMPLES
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad]

@@ -18,7 +18,7 @@ def compute_points(
     """The kept arrays of ``n`` points given by ``values`` (variable -> ``(n,)``):
     ``{array name: (n,) or (n, nv)}``.  Points are grouped by arm and each group is one
     :func:`simulate_batch` call over the whole group."""
-    from ..batch import simulate_batch
+    from ..simulation.batch import simulate_batch
 
     nv = study.nv
     q0_all, v0_all = study.initial_states(values, n)

@@ -13,7 +13,7 @@ keep                 stored arrays          meaning
 ===================  =====================  ===================================================
 
 Flip times and peak velocities are measured by the step observer of the batch
-integrator (:class:`twolink_pin.batch.observers.StepObserver`, re-exported here), which
+integrator (:class:`twolink_pin.simulation.batch.observers.StepObserver`, re-exported here), which
 the compiled backend runs inside its loop.  Without damping or input torque the
 energy is conserved and ``energy_drift`` measures the integrator's error; with damping
 it also holds the energy dissipated.
@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch.observers import TWO_PI, UP, StepObserver, absolute_angles
 from ..errors import ParameterError
+from ..simulation.batch.observers import TWO_PI, UP, StepObserver, absolute_angles
 
 __all__ = ["QUANTITIES", "TWO_PI", "UP", "StepObserver", "StoredArray", "absolute_angles", "check_keep",
            "energy_drift", "stored_arrays"]

@@ -87,7 +87,7 @@ def _warm_up() -> None:
     """Run on each worker before the timing starts: import the library (Pinocchio included)
     and load the compiled batch kernel the chunks run on (compiled on a machine's first run)."""
     importlib.import_module("twolink_pin.sweep.compute")
-    importlib.import_module("twolink_pin.compiled.batch").warm_up(threads=1)
+    importlib.import_module("twolink_pin.simulation.compiled.batch").warm_up(threads=1)
 
 
 def _distributed() -> Any:

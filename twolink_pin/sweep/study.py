@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ..arm import Arm
 from ..checks import integer
 from ..errors import ParameterError
-from ..parameters import Spring, TwoLinkParameters
+from ..model.arm import Arm
+from ..model.parameters import Spring, TwoLinkParameters
 from .grid import (
     MAX_POINTS,
     PARAMETER_VARIABLES,
@@ -64,7 +64,7 @@ def arm_spec(arm: Arm) -> dict[str, Any]:
 
 def arm_from_spec(spec: dict[str, Any]) -> Arm:
     """Inverse of :func:`arm_spec`."""
-    from ..loading import load_arm
+    from ..urdf_io.loading import load_arm
 
     springs = [Spring(k, q0) for k, q0 in spec["springs"]]
     if "parameters" in spec:
@@ -217,8 +217,8 @@ class Study:
     def _validate_method(self) -> None:
         """The method must be a fixed-step integrator of simulate_batch, the backend one of
         its backends that can run this arm (checked here, before a store exists)."""
-        from ..batch.backends import BACKENDS
-        from ..batch.integrators import INTEGRATORS
+        from ..simulation.batch.backends import BACKENDS
+        from ..simulation.batch.integrators import INTEGRATORS
 
         if self.method not in INTEGRATORS:
             raise ParameterError(f"method {self.method!r} is not a fixed-step method of simulate_batch; expected "

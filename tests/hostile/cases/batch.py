@@ -13,7 +13,7 @@ from twolink_pin.errors import StateError
 
 def _batch(**kwargs):  # noqa: ANN003, ANN202
     from twolink_pin import TwoLinkParameters, load_arm
-    from twolink_pin.batch import simulate_batch
+    from twolink_pin.simulation.batch import simulate_batch
 
     options = {"q0": [[0.1, 0.2]], "v0": [[0.0, 0.0]], "t_final": 1.0, **kwargs}
     return lambda: simulate_batch(load_arm(TwoLinkParameters.paper("slender-rod")), **options)

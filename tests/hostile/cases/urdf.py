@@ -69,7 +69,7 @@ def _load(source: object, **kwargs: Any) -> Thunk:
 
 def _read(text: str, **kwargs: Any) -> Thunk:
     def run() -> Any:
-        from twolink_pin.urdf_reader import read_urdf
+        from twolink_pin.urdf_io.reader import read_urdf
 
         return read_urdf(text, "hostile.urdf", **kwargs)
 

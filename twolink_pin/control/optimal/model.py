@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ...arm import Arm
 from ...checks import FloatArray
+from ...model.arm import Arm
 from ._crocoddyl import require_crocoddyl
 
 crocoddyl: Any = require_crocoddyl()  # untyped: its classes are Any to mypy

@@ -30,11 +30,11 @@ from numpy.typing import ArrayLike
 
 from ...analysis.motions import Motion
 from ...analysis.torques import positive_part_integral
-from ...arm import Arm
 from ...checks import FloatArray, integer, json_compatible, positive
 from ...errors import StateError
-from ...simulation import simulate
-from ...trajectory import Trajectory
+from ...model.arm import Arm
+from ...simulation.motion import simulate
+from ...simulation.trajectory import Trajectory
 from ..gains import check_holdable, torque_limits
 from .tasks import Task
 

@@ -5,7 +5,7 @@ r"""Which springs make the optimal motion cheapest: a comparison, and spring-mot
 iterations and time:
 
 - ``"none"``: no springs;
-- ``"paper"``: :data:`~twolink_pin.shipped.PAPER_SPRINGS` (k = (40, 15) N m/rad, rest
+- ``"paper"``: :data:`~twolink_pin.urdf_io.shipped.PAPER_SPRINGS` (k = (40, 15) N m/rad, rest
   angles (pi/2, 0): link 1 held upright);
 - ``"designed"``: what :func:`~twolink_pin.analysis.design_springs` recommends for the
   task's quintic rest-to-rest reference (a designer's choice before any optimisation);
@@ -33,11 +33,11 @@ from numpy.typing import ArrayLike
 from ...analysis.motions import quintic
 from ...analysis.plots import save_figure
 from ...analysis.spring_design import design_springs
-from ...arm import Arm
 from ...checks import integer, json_compatible, positive
 from ...errors import ParameterError
-from ...parameters import Spring
-from ...shipped import PAPER_SPRINGS
+from ...model.arm import Arm
+from ...model.parameters import Spring
+from ...urdf_io.shipped import PAPER_SPRINGS
 from .solve import OptimalMotion, motor_energy, replay, solve_optimal
 from .tasks import Task
 

@@ -1,0 +1,168 @@
+"""Physical parameters of the planar two-link arm and of its torsion springs.
+
+All values are SI: lengths [m], masses [kg], inertias [kg m^2], gravity [m/s^2],
+stiffness [N m/rad], angles [rad].  Both classes are frozen and validate themselves on
+construction, so an instance that exists is a valid one.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, fields
+from typing import Literal
+
+from ..errors import ParameterError, PhysicsWarning
+
+InertiaReading = Literal["printed", "slender-rod", "point-mass"]
+
+#: The readings of the paper's Section 5 inertia that :meth:`TwoLinkParameters.paper`
+#: understands.  "printed" takes I1 = I2 = 1.0 kg m^2 as the text says; "slender-rod"
+#: takes a uniform rod's centroidal inertia m l^2 / 12; "point-mass" takes I = 0 (all of
+#: a link's mass at its centre).  Which one reproduces the paper's figures is decided by
+#: running them all (``twolink reproduce``), not assumed.
+INERTIA_READINGS: tuple[InertiaReading, ...] = ("printed", "slender-rod", "point-mass")
+
+
+def inertia_reading(text: str) -> InertiaReading:
+    """``text`` as one of :data:`INERTIA_READINGS`, else :class:`ParameterError` naming them."""
+    for reading in INERTIA_READINGS:
+        if text == reading:
+            return reading
+    raise ParameterError(
+        f"inertia reading must be one of {', '.join(INERTIA_READINGS)}; got {text!r}",
+        name="inertia",
+        value=text,
+    )
+
+
+def _check_finite(name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(
+            f"{name} must be a real number, got {value!r}", name=name, value=value
+        ) from err
+    if not math.isfinite(number):
+        raise ParameterError(f"{name} must be finite, got {number!r}", name=name, value=value)
+    return number
+
+
+@dataclass(frozen=True)
+class TwoLinkParameters:
+    """Geometry and inertia of the planar two-link arm of SPEC.md section 1.
+
+    q1 is link 1's angle from the horizontal, q2 link 2's angle relative to link 1; the
+    arm moves in a vertical plane with gravity ``g`` pointing down.
+
+    Attributes:
+        l1: Length of link 1 [m], > 0.
+        l2: Length of link 2 [m], > 0.
+        m1: Mass of link 1 [kg], > 0.
+        m2: Mass of link 2 [kg], > 0.
+        lc1: Distance from joint 1 to link 1's centre of mass [m].
+        lc2: Distance from joint 2 to link 2's centre of mass [m].
+        I1: Link 1's centroidal moment of inertia about the joint axis [kg m^2], >= 0.
+        I2: Link 2's centroidal moment of inertia about the joint axis [kg m^2], >= 0.
+        g: Magnitude of gravity [m/s^2], >= 0.
+    """
+
+    l1: float
+    l2: float
+    m1: float
+    m2: float
+    lc1: float
+    lc2: float
+    I1: float
+    I2: float
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            object.__setattr__(self, field.name, _check_finite(field.name, getattr(self, field.name)))
+        for name in ("l1", "l2", "m1", "m2"):
+            if getattr(self, name) <= 0.0:
+                raise ParameterError(
+                    f"{name} must be > 0, got {getattr(self, name)!r}",
+                    name=name,
+                    value=getattr(self, name),
+                )
+        for name in ("I1", "I2", "g"):
+            if getattr(self, name) < 0.0:
+                raise ParameterError(
+                    f"{name} must be >= 0, got {getattr(self, name)!r}",
+                    name=name,
+                    value=getattr(self, name),
+                )
+        for lc, length in (("lc1", "l1"), ("lc2", "l2")):
+            if not 0.0 <= getattr(self, lc) <= getattr(self, length):
+                warnings.warn(
+                    f"{lc} = {getattr(self, lc)!r} m puts the centre of mass off the link "
+                    f"(0 <= {lc} <= {length} = {getattr(self, length)!r} m expected)",
+                    PhysicsWarning,
+                    stacklevel=3,
+                )
+
+    @classmethod
+    def paper(cls, inertia: InertiaReading = "printed") -> TwoLinkParameters:
+        """The arm of the paper's Section 5: unit lengths and masses, lc = l/2, g = 9.8.
+
+        Args:
+            inertia: How to read the inertia, one of :data:`INERTIA_READINGS`:
+                ``"printed"`` (I = 1.0 kg m^2, as Section 5 says),
+                ``"slender-rod"`` (I = m l^2 / 12) or ``"point-mass"`` (I = 0).
+        """
+        l1 = l2 = 1.0
+        m1 = m2 = 1.0
+        reading = inertia_reading(inertia)  # ParameterError for any other value
+        if reading == "printed":
+            i1 = i2 = 1.0
+        elif reading == "slender-rod":
+            i1, i2 = m1 * l1**2 / 12.0, m2 * l2**2 / 12.0
+        else:  # "point-mass"
+            i1 = i2 = 0.0
+        return cls(l1=l1, l2=l2, m1=m1, m2=m2, lc1=0.5 * l1, lc2=0.5 * l2, I1=i1, I2=i2, g=9.8)
+
+    def replace(self, **changes: float) -> TwoLinkParameters:
+        """A copy with some fields changed (validated like a new instance)."""
+        values = {field.name: getattr(self, field.name) for field in fields(self)}
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter(s) {', '.join(sorted(unknown))}; "
+                f"expected some of {', '.join(values)}",
+                name=sorted(unknown)[0],
+            )
+        values.update(changes)
+        return TwoLinkParameters(**values)
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A linear torsion spring on one joint: torque = -stiffness (q - rest_angle).
+
+    Attributes:
+        stiffness: Spring constant k [N m/rad], >= 0.
+        rest_angle: Joint angle q0 at which the spring is relaxed [rad] (eq. 26).
+    """
+
+    stiffness: float
+    rest_angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness", _check_finite("stiffness", self.stiffness))
+        object.__setattr__(self, "rest_angle", _check_finite("rest_angle", self.rest_angle))
+        if self.stiffness < 0.0:
+            raise ParameterError(
+                f"spring stiffness must be >= 0 N m/rad, got {self.stiffness!r}",
+                name="stiffness",
+                value=self.stiffness,
+            )
+
+    def torque(self, q: float) -> float:
+        """Spring torque on the joint at angle ``q`` [rad], in [N m]."""
+        return -self.stiffness * (float(q) - self.rest_angle)
+
+    def energy(self, q: float) -> float:
+        """Elastic energy stored at angle ``q`` [rad], in [J]."""
+        return 0.5 * self.stiffness * (float(q) - self.rest_angle) ** 2

@@ -1,0 +1,13 @@
+"""Compiled kernels (numba) for the planar two-link arm, where Python is the bottleneck.
+
+Each kernel has a readable reference it is tested against: the NumPy closed form
+(:mod:`twolink_pin.reference.closed_form`) and the Python solvers (:mod:`twolink_pin.simulation.matlab`).
+Kernels are compiled on first use and cached on disk (``cache=True``), so only the
+first run on a machine pays the compilation (a few seconds per kernel).
+"""
+
+from __future__ import annotations
+
+from .two_link import packed_parameters
+
+__all__ = ["packed_parameters"]

@@ -1,0 +1,704 @@
+"""The two-link arm's compiled kernels: its state derivative (SPEC.md section 2 on
+scalars) and the solvers that call it.
+
+The derivative does the operations of :func:`twolink_pin.reference.closed_form.state_derivative`
+in the same order, so both give the same bits on the same machine (tested).
+
+Every kernel that calls :func:`derivative` lives in this file: numba's on-disk cache
+is keyed on the file of the function compiled, so a kernel in another file would keep
+a stale copy of the derivative after an edit here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ...model.parameters import TwoLinkParameters
+from ...reference.closed_form import derivative_constants
+
+if TYPE_CHECKING:
+    from ...model.arm import Arm
+
+#: Length of :func:`packed_parameters` (the layout of ``derivative_constants``).
+N_PACKED = 11
+
+
+def packed_arm(arm: Arm) -> NDArray[np.float64]:
+    """:func:`packed_parameters` of a planar two-link :class:`~twolink_pin.model.arm.Arm`: its
+    parameters at the arm's gravity, with its springs, rest angles and damping."""
+    p = arm.parameters
+    assert p is not None, "callers check arm.is_planar_two_link"
+    return packed_parameters(p.replace(g=arm.gravity) if p.g != arm.gravity else p, stiffness=arm.stiffness,
+                             rest_angle=arm.rest_angles, damping=arm.damping)
+
+
+def packed_parameters(
+    p: TwoLinkParameters,
+    *,
+    stiffness: ArrayLike | None = None,
+    rest_angle: ArrayLike | None = None,
+    damping: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """:func:`twolink_pin.reference.closed_form.derivative_constants` as the array the kernels take."""
+    return np.array(derivative_constants(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping),
+                    dtype=np.float64)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def derivative(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c``."""
+    m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
+    k1, k2, r1, r2, d1, d2 = c[5], c[6], c[7], c[8], c[9], c[10]
+    q1, q2, v1, v2 = x[0], x[1], x[2], x[3]
+    c2 = math.cos(q2)
+    h = a * math.sin(q2)
+    m11 = m11_0 + 2.0 * a * c2
+    m12 = b + a * c2
+    g12 = g2 * math.cos(q1 + q2)
+    rhs1 = h * (2.0 * v1 * v2 + v2 * v2) - g1 * math.cos(q1) - g12 - k1 * (q1 - r1) - d1 * v1
+    rhs2 = -h * v1 * v1 - g12 - k2 * (q2 - r2) - d2 * v2
+    det = m11 * b - m12 * m12
+    out[0] = v1
+    out[1] = v2
+    out[2] = (b * rhs1 - m12 * rhs2) / det
+    out[3] = (m11 * rhs2 - m12 * rhs1) / det
+
+
+def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
+    """The constants of :func:`derivative_printed`: (m1, m2, l1, lc1, lc2, I1, I2, g)."""
+    return np.array([p.m1, p.m2, p.l1, p.lc1, p.lc2, p.I1, p.I2, p.g], dtype=np.float64)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """The paper's eqs. (14)-(15) as printed (stray m2 of erratum 2), no springs: the
+    operations of :func:`twolink_pin.reproduce.forensics.printed_state_derivative`."""
+    m1, m2, l1, lc1, lc2, i1, i2, g = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    q1, q2, v1, v2 = x[0], x[1], x[2], x[3]
+    m11 = m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2 + 2 * m2 * l1 * lc2 * math.cos(q2)) + i1 + i2
+    m12 = m2 * lc2 * (l1 * math.cos(q2) + lc2) + i2
+    m22 = m2 * lc2 * lc2 + i2
+    h = m2 * l1 * lc2 * math.sin(q2)
+    rhs1 = (2 * h * v1 * v2 + h * v2 * v2 - m1 * g * lc1 * math.cos(q1)
+            - m2 * g * (l1 * math.cos(q1) + lc2 * math.cos(q1 + q2)))
+    rhs2 = -h * v1 * v1 - m2 * g * lc2 * math.cos(q1 + q2)
+    det = m11 * m22 - m12 * m12
+    out[0] = v1
+    out[1] = v2
+    out[2] = (m22 * rhs1 - m12 * rhs2) / det
+    out[3] = (m11 * rhs2 - m12 * rhs1) / det
+
+
+#: Equation forms the compiled solvers know: derived (SPEC.md) and printed (the paper).
+FORMS = {"derived": 0, "printed": 1}
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def derivative_of(form: int, c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """:func:`derivative` (``form`` 0) or :func:`derivative_printed` (``form`` 1)."""
+    if form == 0:
+        derivative(c, x, out)
+    else:
+        derivative_printed(c, x, out)
+
+
+#: Status codes of :func:`ode45_kernel`.
+FINISHED, TOLERANCE_NOT_MET, NON_FINITE = 0, 1, 2
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _spacing(x: float) -> float:
+    x = abs(x)
+    return np.nextafter(x, np.inf) - x
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def ode45_kernel(  # the tableau arrays come in as arguments: numba freezes globals at compile time
+    form: int, c: np.ndarray, t0: float, tfinal: float, y0: np.ndarray, rtol: float, threshold: np.ndarray,
+    refine: int, hmax: float, htry: float, nodes: np.ndarray, stage: np.ndarray, sol_index: np.ndarray,
+    sol_weight: np.ndarray, err_index: np.ndarray, err_weight: np.ndarray, bi: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, int, int]:
+    """The loop of :func:`twolink_pin.simulation.matlab.ode45` (see :mod:`.ode45`); returns
+    ``(t, y, h_steps, nsteps, nfailed, nfevals, status)``."""
+    neq = 4
+    tdir = 1.0 if tfinal > t0 else -1.0
+    f = np.zeros((7, neq))
+    y = y0.copy()
+    t = t0
+    derivative_of(form, c, y, f[0])
+    nfevals, nsteps, nfailed = 1, 0, 0
+    hmin = 16.0 * _spacing(t)
+    if htry > 0.0:
+        absh = min(hmax, max(hmin, htry))
+    else:
+        absh = min(hmax, abs(tfinal - t0))
+        rh = 0.0
+        for i in range(neq):
+            rh = max(rh, abs(f[0, i]) / max(abs(y[i]), threshold[i]))
+        rh = rh / (0.8 * rtol**0.2)
+        if absh * rh > 1.0:
+            absh = 1.0 / rh
+        absh = max(absh, hmin)
+    cap = 1024
+    t_out = np.empty(cap * refine + 1)
+    y_out = np.empty((cap * refine + 1, neq))
+    h_steps = np.empty(cap)
+    t_out[0] = t
+    y_out[0] = y
+    n_out = 1
+    ystage = np.empty(neq)
+    ynew = np.empty(neq)
+    status = FINISHED
+    err = 0.0
+    done = False
+    while not done:
+        hmin = 16.0 * _spacing(t)
+        absh = min(hmax, max(hmin, absh))
+        h = tdir * absh
+        if 1.1 * absh >= abs(tfinal - t):
+            h = tfinal - t
+            absh = abs(h)
+            done = True
+        nofailed = True
+        while True:
+            for k in range(5):
+                for i in range(neq):
+                    a = stage[k, 0] * f[0, i]
+                    for j in range(1, k + 1):
+                        a = a + stage[k, j] * f[j, i]
+                    ystage[i] = y[i] + h * a
+                derivative_of(form, c, ystage, f[k + 1])
+            tnew = tfinal if done else t + h
+            h = tnew - t
+            for i in range(neq):
+                a = sol_weight[0] * f[sol_index[0], i]
+                for j in range(1, sol_index.size):
+                    a = a + sol_weight[j] * f[sol_index[j], i]
+                ynew[i] = y[i] + h * a
+            derivative_of(form, c, ynew, f[6])
+            nfevals += 6
+            err = 0.0
+            finite = True
+            for i in range(neq):
+                e = err_weight[0] * f[err_index[0], i]
+                for j in range(1, err_index.size):
+                    e = e + err_weight[j] * f[err_index[j], i]
+                if not math.isfinite(e) or not math.isfinite(ynew[i]):
+                    finite = False
+                err = max(err, abs(e) / max(max(abs(y[i]), abs(ynew[i])), threshold[i]))
+            if not finite:
+                status = NON_FINITE
+                done = True
+                break
+            err = absh * err
+            if err <= rtol:
+                break
+            nfailed += 1
+            if absh <= hmin:
+                status = TOLERANCE_NOT_MET
+                done = True
+                break
+            if nofailed:
+                nofailed = False
+                absh = max(hmin, absh * max(0.1, 0.8 * (rtol / err) ** 0.2))
+            else:
+                absh = max(hmin, 0.5 * absh)
+            h = tdir * absh
+            done = False
+        if status != FINISHED:
+            break
+        if nsteps == cap:
+            cap *= 2
+            grown_t = np.empty(cap * refine + 1)
+            grown_t[:n_out] = t_out[:n_out]
+            grown_y = np.empty((cap * refine + 1, neq))
+            grown_y[:n_out] = y_out[:n_out]
+            grown_h = np.empty(cap)
+            grown_h[:nsteps] = h_steps[:nsteps]
+            t_out, y_out, h_steps = grown_t, grown_y, grown_h
+        h_steps[nsteps] = h
+        nsteps += 1
+        for r in range(1, refine):  # ntrp45 at s = r / refine
+            tref = t + (tnew - t) * (r / refine)
+            s = (tref - t) / h
+            powers = np.array([s, s * s, s * s * s, s * s * s * s])
+            for i in range(neq):
+                total = 0.0
+                for m in range(4):
+                    coeff = 0.0
+                    for j in range(7):
+                        coeff += f[j, i] * (h * bi[j, m])
+                    total += coeff * powers[m]
+                y_out[n_out, i] = y[i] + total
+            t_out[n_out] = tref
+            n_out += 1
+        t_out[n_out] = tnew
+        y_out[n_out] = ynew
+        n_out += 1
+        if done:
+            break
+        if nofailed:
+            temp = 1.25 * (err / rtol) ** 0.2
+            absh = absh / temp if temp > 0.2 else 5.0 * absh
+        t = tnew
+        y[:] = ynew
+        f[0] = f[6]
+    return t_out[:n_out], y_out[:n_out], h_steps[:nsteps], nsteps, nfailed, nfevals, status
+
+
+# ---------------------------------------------------------------------------------------
+# Fixed-step batch kernels: the methods of twolink_pin.simulation.batch.integrators, one motion's
+# whole integration at a time, with the sweeps' observers in the same loop.
+
+#: The fixed-step methods of the batch kernels (names of ``twolink_pin.simulation.batch.INTEGRATORS``).
+BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
+    """``M(q)^-1 tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
+    acceleration of :func:`derivative` (the same mass matrix, inverse written out)."""
+    m11_0, a, b = c[0], c[1], c[2]
+    cos2 = math.cos(q2)
+    inertia11 = m11_0 + 2.0 * a * cos2
+    inertia12 = b + a * cos2
+    determinant = inertia11 * b - inertia12 * inertia12
+    return (b * tau1 - inertia12 * tau2) / determinant, (inertia11 * tau2 - inertia12 * tau1) / determinant
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
+    """Joint accelerations ``out (b, 2)`` [rad/s^2] of the states ``q, v (b, 2)`` under the
+    torques ``tau`` [N m], ``(b, 2)`` (one per motion) or ``(0, 2)`` (none): :func:`derivative`
+    plus :func:`torque_acceleration`."""
+    x = np.empty(4)
+    dx = np.empty(4)
+    for i in range(q.shape[0]):
+        x[0], x[1], x[2], x[3] = q[i, 0], q[i, 1], v[i, 0], v[i, 1]
+        derivative(c, x, dx)
+        if tau.shape[0] > 0:
+            t1, t2 = torque_acceleration(c, x[1], tau[i, 0], tau[i, 1])
+            dx[2] += t1
+            dx[3] += t2
+        out[i, 0] = dx[2]
+        out[i, 1] = dx[3]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
+    """``out = dx/dt`` under the torque: :func:`derivative` plus ``M^-1 tau`` (zero
+    without a torque: the kernels run one loop for both, as a branch in the loop costs
+    more than the few operations)."""
+    q2 = x[1]
+    derivative(c, x, out)
+    t1, t2 = torque_acceleration(c, q2, tau1, tau2)
+    out[2] += t1
+    out[3] += t2
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
+    """``(v^T D v, tau^T v)`` [W] at the state ``x``: the power damping takes out, the power the torque puts in."""
+    return d1 * (x[2] * x[2]) + d2 * (x[3] * x[3]), tau1 * x[2] + tau2 * x[3]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
+    """Kinetic, gravity, spring and total energy [J] of one state (SPEC.md section 2, packed constants)."""
+    m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
+    k1, k2, r1, r2 = c[5], c[6], c[7], c[8]
+    cos2 = math.cos(q2)
+    kinetic = 0.5 * ((m11_0 + 2.0 * a * cos2) * v1 * v1 + 2.0 * (b + a * cos2) * v1 * v2 + b * v2 * v2)
+    gravity = g1 * math.sin(q1) + g2 * math.sin(q1 + q2)
+    spring = 0.5 * (k1 * (q1 - r1) ** 2 + k2 * (q2 - r2) ** 2)
+    return kinetic, gravity, spring, kinetic + gravity + spring
+
+
+# The steps: twolink_pin.simulation.batch.integrators on the state x = [q, v] (4,), stage by stage,
+# and on the ledger w = (dissipated, work) [J] (2,); k0..k3 and y (4,) are scratch.
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN001, ANN202
+    """A later stage: ``y = x + factor k_from``, ``k_out = dx/dt(y)``; returns the powers at ``y``."""
+    for j in range(4):
+        y[j] = x[j] + factor * k_from[j]
+    _rates(c, y, tau1, tau2, k_out)
+    return _power(d1, d2, y, tau1, tau2)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
+    half = 0.5 * h
+    _rates(c, x, tau1, tau2, k0)
+    p1, r1 = _power(d1, d2, x, tau1, tau2)
+    p2, r2 = _stage_at(c, x, half, k0, y, d1, d2, tau1, tau2, k1)
+    p3, r3 = _stage_at(c, x, half, k1, y, d1, d2, tau1, tau2, k2)
+    p4, r4 = _stage_at(c, x, h, k2, y, d1, d2, tau1, tau2, k3)
+    sixth = h / 6.0
+    for j in range(4):
+        x[j] = x[j] + sixth * (k0[j] + 2.0 * (k1[j] + k2[j]) + k3[j])
+    w[0] = w[0] + sixth * (p1 + 2.0 * (p2 + p3) + p4)
+    w[1] = w[1] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
+    _rates(c, x, tau1, tau2, k0)
+    p, r = _stage_at(c, x, 0.5 * h, k0, y, d1, d2, tau1, tau2, k1)
+    for j in range(4):
+        x[j] = x[j] + h * k1[j]
+    w[0] = w[0] + h * p
+    w[1] = w[1] + h * r
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, ANN202
+    """Explicit Euler, or with ``semi_implicit`` (a constant at each call, so the branch
+    folds away) symplectic Euler: ``v`` first, ``q`` with the new ``v``."""
+    _rates(c, x, tau1, tau2, k0)
+    p, r = _power(d1, d2, x, tau1, tau2)
+    if semi_implicit:
+        x[2] = x[2] + h * k0[2]
+        x[3] = x[3] + h * k0[3]
+        x[0] = x[0] + h * x[2]
+        x[1] = x[1] + h * x[3]
+    else:
+        for j in range(4):
+            x[j] = x[j] + h * k0[j]
+    w[0] = w[0] + h * p
+    w[1] = w[1] + h * r
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _record(c, i, s, x, w, out, dissipating, working):  # noqa: ANN001, ANN202
+    """Sample ``s`` of motion ``i`` into ``out`` (see :func:`integrate_batch_parallel`):
+    state, energies, the ledger's rows that run (an output row never written stays
+    untouched zeros, which take no memory), and whether it is still finite."""
+    q_out, v_out, e_out, w_out, finite = out
+    q_out[s, i, 0], q_out[s, i, 1] = x[0], x[1]
+    v_out[s, i, 0], v_out[s, i, 1] = x[2], x[3]
+    e_out[0, s, i], e_out[1, s, i], e_out[2, s, i], e_out[3, s, i] = energies(c, x[0], x[1], x[2], x[3])
+    if dissipating:
+        w_out[0, s, i] = w[0]
+    if working:
+        w_out[1, s, i] = w[1]
+    for j in range(4):
+        if not math.isfinite(x[j]):
+            finite[i] = False
+
+
+#: Columns of the observer state, one row a motion: the time [s], absolute angles
+#: [rad] and turns of the last step, the first flip times [s] and the peak speeds [rad/s].
+OBSERVER_COLUMNS = 9
+_PREV_T, _PREV_THETA, _PREV_LEVEL, _FLIP, _PEAK = 0, 1, 3, 5, 7
+#: The first column of each: ``prev_t`` one column, the others one per link.
+OBSERVER_LAYOUT = {"prev_t": _PREV_T, "prev_theta": _PREV_THETA, "prev_level": _PREV_LEVEL, "flip_time": _FLIP,
+                   "peak_velocity": _PEAK}
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
+    """The step observer after a step that reached time ``t`` [s], on the motion's state
+    ``o`` (:data:`OBSERVER_COLUMNS`): the first time each link's absolute angle crosses
+    pi/2 + 2 pi n, by linear interpolation in time, and the peak ``|v|`` (NaN wins, as
+    in ``np.maximum``); the operations of ``twolink_pin.simulation.batch.observers.StepObserver``."""
+    if peaks:
+        for j in range(2):
+            speed = abs(x[2 + j])
+            if speed > o[_PEAK + j] or speed != speed:
+                o[_PEAK + j] = speed
+    if flips:
+        for j in range(2):
+            theta = x[0] if j == 0 else x[0] + x[1]
+            level = math.floor((theta - 0.5 * math.pi) / (2.0 * math.pi))
+            prev = o[_PREV_THETA + j]
+            n_prev = o[_PREV_LEVEL + j]
+            if level != n_prev and math.isnan(o[_FLIP + j]):
+                top = 0.5 * math.pi + 2.0 * math.pi * (n_prev + 1.0 if theta > prev else n_prev)
+                o[_FLIP + j] = o[_PREV_T] + (top - prev) / (theta - prev) * (t - o[_PREV_T])
+            o[_PREV_LEVEL + j] = level
+            o[_PREV_THETA + j] = theta
+        o[_PREV_T] = t
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """Motion ``i`` of :func:`integrate_batch_parallel`.
+
+    The loops hold only the motion's own small arrays (state, stages, ledger, observer
+    state) and one method each: a branch on the method, or a store to the output arrays,
+    inside the loop measured 2-3x slower."""
+    method, steps, stride, t_final, dissipating, flips, peaks = run
+    h = t_final / steps
+    x, y, w, o = np.empty(4), np.empty(4), np.zeros(2), np.zeros(OBSERVER_COLUMNS)
+    k0, k1, k2, k3 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    x[0], x[1], x[2], x[3] = q0[i, 0], q0[i, 1], v0[i, 0], v0[i, 1]
+    working = tau.shape[0] > 0
+    tau1, tau2 = (tau[i, 0], tau[i, 1]) if working else (0.0, 0.0)
+    d1, d2 = c[9], c[10]
+    observed = flips or peaks
+    if observed:
+        o[:] = observer[i]
+    _record(c, i, 0, x, w, out, dissipating, working)
+    for s in range(1, steps // stride + 1):
+        first, last = (s - 1) * stride + 1, s * stride + 1
+        if method == 0:
+            for n in range(first, last):
+                _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w)
+                _observe(o, t_final * n / steps, x, flips, peaks)
+        elif method == 1:
+            for n in range(first, last):
+                _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w)
+                _observe(o, t_final * n / steps, x, flips, peaks)
+        elif method == 2:
+            for n in range(first, last):
+                _euler(c, x, k0, h, d1, d2, tau1, tau2, w, False)
+                _observe(o, t_final * n / steps, x, flips, peaks)
+        else:
+            for n in range(first, last):
+                _euler(c, x, k0, h, d1, d2, tau1, tau2, w, True)
+                _observe(o, t_final * n / steps, x, flips, peaks)
+        _record(c, i, s, x, w, out, dissipating, working)
+    if observed:
+        observer[i] = o
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def integrate_batch(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """Motions ``start .. stop - 1`` on the calling thread (see :func:`integrate_batch_parallel`)."""
+    for i in range(start, stop):
+        integrate_motion(i, c, run, q0, v0, tau, observer, out)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over motions.
+
+    ``c``: :func:`packed_parameters`; ``run = (method, steps, stride, t_final,
+    dissipating, flips, peaks)``: the method (:data:`BATCH_METHODS`), ``steps`` steps of
+    ``t_final / steps`` [s] to ``t_final``, a sample every ``stride`` steps, and whether
+    to write the dissipated energy and run the flip and peak observers.  Arrays (B motions, S
+    samples): ``q0, v0 (B, 2)`` [rad, rad/s]; ``tau (B, 2)`` [N m] or ``(0, 2)`` (no
+    torque); ``observer (B, 9)`` (:data:`OBSERVER_COLUMNS`), read and updated in place as
+    the NumPy step observer does, when ``flips`` or ``peaks``; ``out = (q, v (S, B, 2),
+    energy (4, S, B)`` kinetic, gravity, spring, total [J], ``ledger (2, S, B)``
+    dissipated [J] (written when ``dissipating``) and work [J] (written with a torque),
+    ``finite (B,)``), cleared when a sample is non-finite.
+    """
+    for i in numba.prange(start, stop):
+        integrate_motion(i, c, run, q0, v0, tau, observer, out)
+
+
+# ---------------------------------------------------------------------------------------
+# DOP853 for one motion: SciPy's scipy.integrate.DOP853 step for step (its step-size
+# control, initial step, error norm and dense output), on the state
+# x = [q1, q2, q1', q2', dissipated, input work] of twolink_pin.simulation.motion.simulate.
+
+#: Status codes of :func:`dop853_kernel`.
+DOP_FINISHED, DOP_TOO_SMALL_STEP, DOP_NON_FINITE, DOP_WORK_LIMIT = 0, 1, 2, 3
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _ledger_rates(c, x, out):  # noqa: ANN001, ANN202
+    """``out = dx/dt`` of the 6-entry state: :func:`derivative`, the damping power
+    ``(d1 v1) v1 + (d2 v2) v2`` [W] (``dot(d * v, v)``, as the SciPy path) and no input work."""
+    derivative(c, x, out)
+    out[4] = (c[9] * x[2]) * x[2] + (c[10] * x[3]) * x[3]
+    out[5] = 0.0
+    return math.isfinite(out[2] + out[3])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rms(x, scale):  # noqa: ANN001, ANN202
+    total = 0.0
+    for j in range(x.size):
+        total += (x[j] / scale[j]) ** 2
+    return math.sqrt(total) / math.sqrt(x.size)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def dop853_kernel(  # noqa: ANN201 -- the tableau comes in as arguments, as for ode45_kernel
+    c, y0, t_bound, rtol, atol, max_step, first_step, times, max_nfev,  # noqa: ANN001
+    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
+):
+    """SciPy's DOP853 from t = 0 to ``t_bound`` [s], sampled at ``times`` (sorted, in
+    [0, t_bound]) as :func:`twolink_pin.simulation.motion.simulate` samples it: the state at a
+    step's end where a time falls on it, else the step's dense output.
+
+    ``first_step <= 0`` selects the initial step as SciPy does.  Returns ``(samples
+    (S, 6), taken, nfev, status, t_status, x_status (6,), f_status (6,))``: the first
+    ``taken`` rows of ``samples`` are filled; ``status`` is a ``DOP_*`` code; for
+    :data:`DOP_NON_FINITE` and :data:`DOP_WORK_LIMIT`, ``t_status`` [s] is the time of
+    the evaluation that met it, ``x_status`` its state and ``f_status`` its derivative.
+    """
+    n = 6
+    stages = 12
+    k = np.zeros((16, n))
+    samples = np.zeros((times.size, n))
+    y = y0.copy()
+    y_new = np.empty(n)
+    stage = np.empty(n)
+    scale = np.empty(n)
+    err = np.empty(n)
+    f = np.empty(n)
+    x_status = np.zeros(n)
+    f_status = np.zeros(n)
+    nfev = 1
+    if not _ledger_rates(c, y, f):
+        return samples, 0, nfev, DOP_NON_FINITE, 0.0, y.copy(), f.copy()
+    taken = 0
+    if times.size > 0 and times[0] == 0.0:
+        samples[0] = y
+        taken = 1
+    t = 0.0
+    if first_step > 0.0:
+        h_abs = first_step
+    else:  # scipy.integrate._ivp.common.select_initial_step, order 7
+        for j in range(n):
+            scale[j] = atol + abs(y[j]) * rtol
+        d0 = _rms(y, scale)
+        d1 = _rms(f, scale)
+        h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+        h0 = min(h0, t_bound)
+        for j in range(n):
+            stage[j] = y[j] + h0 * f[j]
+        nfev += 1
+        if nfev > max_nfev:
+            return samples, taken, nfev, DOP_WORK_LIMIT, h0, stage.copy(), f_status
+        if not _ledger_rates(c, stage, k[1]):
+            return samples, taken, nfev, DOP_NON_FINITE, h0, stage.copy(), k[1].copy()
+        for j in range(n):
+            err[j] = k[1, j] - f[j]
+        d2 = _rms(err, scale) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(100.0 * h0, h1, t_bound, max_step)
+    exponent = -1.0 / 8.0
+    while t != t_bound:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                return samples, taken, nfev, DOP_TOO_SMALL_STEP, t, y.copy(), f.copy()
+            t_new = t + h_abs
+            if t_new - t_bound > 0.0:
+                t_new = t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            for j in range(n):
+                k[0, j] = f[j]
+            for s in range(1, stages + 1):  # stage 12 is the new state's derivative
+                for j in range(n):
+                    acc = 0.0
+                    for r in range(s):
+                        acc += k[r, j] * (a[s, r] if s < stages else b[r])
+                    stage[j] = y[j] + acc * h if s < stages else y[j] + h * acc
+                nfev += 1
+                if nfev > max_nfev:
+                    return samples, taken, nfev, DOP_WORK_LIMIT, t + nodes[s] * h, stage.copy(), f_status
+                if not _ledger_rates(c, stage, k[s]):
+                    return samples, taken, nfev, DOP_NON_FINITE, t + nodes[s] * h, stage.copy(), k[s].copy()
+            for j in range(n):
+                y_new[j] = stage[j]
+                scale[j] = atol + max(abs(y[j]), abs(y_new[j])) * rtol
+            sum5 = 0.0
+            sum3 = 0.0
+            for j in range(n):
+                acc5 = 0.0
+                acc3 = 0.0
+                for r in range(stages + 1):
+                    acc5 += k[r, j] * e5[r]
+                    acc3 += k[r, j] * e3[r]
+                sum5 += (acc5 / scale[j]) ** 2
+                sum3 += (acc3 / scale[j]) ** 2
+            norm5 = math.sqrt(sum5) ** 2
+            norm3 = math.sqrt(sum3) ** 2
+            if norm5 == 0.0 and norm3 == 0.0:
+                error_norm = 0.0
+            else:
+                error_norm = abs(h) * norm5 / math.sqrt((norm5 + 0.01 * norm3) * n)
+            if error_norm < 1.0:
+                factor = 10.0 if error_norm == 0.0 else min(10.0, 0.9 * error_norm ** exponent)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(0.2, 0.9 * error_norm ** exponent)
+            rejected = True
+        t_old = t
+        t = t_new
+        first_sample = taken
+        while taken < times.size and times[taken] <= t:
+            taken += 1
+        if taken > first_sample:  # dense output of the step, as SciPy builds it
+            for s in range(13, 16):
+                for j in range(n):
+                    acc = 0.0
+                    for r in range(s):
+                        acc += k[r, j] * a_extra[s - 13, r]
+                    stage[j] = y[j] + acc * h
+                nfev += 1
+                if nfev > max_nfev:
+                    return samples, first_sample, nfev, DOP_WORK_LIMIT, t_old + c_extra[s - 13] * h, stage.copy(), \
+                        f_status
+                if not _ledger_rates(c, stage, k[s]):
+                    return samples, first_sample, nfev, DOP_NON_FINITE, t_old + c_extra[s - 13] * h, stage.copy(), \
+                        k[s].copy()
+            for i in range(first_sample, taken):
+                if times[i] == t:
+                    samples[i] = y_new
+                    continue
+                x = (times[i] - t_old) / h
+                for j in range(n):
+                    delta = y_new[j] - y[j]
+                    value = 0.0
+                    for p in range(6, -1, -1):  # F[6] .. F[0], alternately times x and 1 - x
+                        if p == 0:
+                            fp = delta
+                        elif p == 1:
+                            fp = h * k[0, j] - delta
+                        elif p == 2:
+                            fp = 2.0 * delta - h * (k[stages, j] + k[0, j])
+                        else:
+                            acc = 0.0
+                            for r in range(16):
+                                acc += dense[p - 3, r] * k[r, j]
+                            fp = h * acc
+                        value += fp
+                        value *= x if (6 - p) % 2 == 0 else 1.0 - x
+                    samples[i, j] = value + y[j]
+        for j in range(n):
+            y[j] = y_new[j]
+            f[j] = k[stages, j]
+    return samples, taken, nfev, DOP_FINISHED, t, x_status, f_status
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def dop853_batch_parallel(  # noqa: ANN201
+    c, x0, t_bound, rtol, atol, max_step, times, max_nfev,  # noqa: ANN001
+    a, b, nodes, e3, e5, a_extra, c_extra, dense,  # noqa: ANN001
+    samples, status, t_stop, nfev,  # noqa: ANN001
+):
+    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions:
+    ``samples (S, B, 6)`` (NaN where a motion stopped before a sample), and per motion
+    ``status``, ``t_stop`` [s] (the time reached or of the failed evaluation) and ``nfev``."""
+    for i in numba.prange(x0.shape[0]):
+        out, taken, used, code, t_end, _x, _f = dop853_kernel(
+            c, x0[i], t_bound, rtol, atol, max_step, -1.0, times, max_nfev, a, b, nodes, e3, e5, a_extra, c_extra,
+            dense)
+        for s in range(taken):
+            for j in range(6):
+                samples[s, i, j] = out[s, j]
+        status[i] = code
+        t_stop[i] = t_end
+        nfev[i] = used
