@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate, simulate_batch
-from twolink_pin.shipped import shipped_urdf_path
+from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 from .timing import wall
 

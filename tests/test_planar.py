@@ -1,8 +1,8 @@
-"""The planar two-link chain recognised from the Pinocchio model (twolink_pin.planar):
+"""The planar two-link chain recognised from the Pinocchio model (twolink_pin.model.planar):
 which arms take the compiled path, and that its equations are Pinocchio's ABA.
 
 The independent truth is Pinocchio: its ABA and energies of the same model, at random
-states, against the compiled kernels and the readable form (twolink_pin.planar)."""
+states, against the compiled kernels and the readable form (twolink_pin.model.planar)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ import math
 import numpy as np
 import pytest
 
-from twolink_pin import Spring, TwoLinkParameters, load_arm, planar
-from twolink_pin.compiled.batch import batch_accelerations, batch_energies
-from twolink_pin.compiled.two_link import derivative, packed_arm
-from twolink_pin.shipped import shipped_urdf_path
+from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin.model import planar
+from twolink_pin.simulation.compiled.batch import batch_accelerations, batch_energies
+from twolink_pin.simulation.compiled.two_link import derivative, packed_arm
+from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 SPRINGS = [Spring(40.0, math.pi / 2), Spring(15.0, 0.0)]
 
@@ -168,7 +169,7 @@ def test_the_proof_refuses_a_wrong_constant(monkeypatch):
     assert arm.fast_path.startswith("pinocchio: the planar two-link form differs from Pinocchio's ABA by ")
     assert arm.planar is None and not arm.is_planar_two_link
     # and every consumer then takes Pinocchio
-    from twolink_pin.batch.backends import make_backend
+    from twolink_pin.simulation.batch.backends import make_backend
 
     assert make_backend(arm, "auto", 1).name == "pinocchio"
 
