@@ -102,9 +102,7 @@ def test_the_offsets_are_read_from_the_model():
     (chain(extra=_link("link3", 0.5, "0.1 0 0", INERTIA) + _joint("joint3", "continuous", "link2", "link3",
                                                                    xyz="0.5 0 0")),
      "pinocchio: 3 moving joints, not two"),
-    (chain(extra=_link("side", 0.5, "0.1 0 0", INERTIA) + _joint("joint3", "continuous", "base", "side"),
-           ).replace(_joint("joint3", "continuous", "base", "side"), "")
-     .replace('<parent link="link1"/><child link="link2"/>', '<parent link="base"/><child link="link2"/>'),
+    (chain().replace('<parent link="link1"/><child link="link2"/>', '<parent link="base"/><child link="link2"/>'),
      "pinocchio: joint 'joint2' is not carried by joint 'joint1'"),
 ])
 def test_other_arms_take_pinocchio_and_say_why(text, reason):
