@@ -140,10 +140,10 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
                                          "(NumPy, SciPy, Pinocchio, numba's LLVM); the inputs and outputs add "
                                          f"{mem['inputs_and_outputs_mib']:.0f} MiB.")
     out.append(entry)
-    uf = sections.get("urdf_fast_path")
+    uf = sections.get("urdf_fast_path") or {}
     for kind, work in (("batch", "simulate_batch, RK4 dt 1 ms, 1 s"), ("motion", "one simulate, 10 s, rtol 1e-10")):
         entry = _target(f"the paper's arm from urdf/twolink_springs.urdf over the same arm from TwoLinkParameters: "
-                        f"{work}", 1.25, ((uf or {}).get("ratio") or {}).get(kind), at_most=True)
+                        f"{work}", 1.25, (uf.get("ratio") or {}).get(kind), at_most=True)
         if entry["met"] is False:
             paths = uf["paths"]
             entry["why"] = _why_short(entry, f"The arms take {paths['urdf']!r} and {paths['parameters']!r}.")
