@@ -205,7 +205,7 @@ def test_progress_bar_on_the_compiled_path(capsys):
 def test_errors_name_what_the_compiled_backend_cannot_do():
     arm = load_arm(TwoLinkParameters.paper())
     q0 = np.zeros((2, 2))
-    spatial = load_arm(swap(JOINT2_END, JOINT2_END.replace("0.0 0.0 1.0", "1.0 0.0 0.0")))
+    spatial = load_arm(swap(JOINT2_END, JOINT2_END.replace("0.0 0.0 1.0", "0.0 1.0 0.0")))
     with pytest.raises(StateError, match="backend 'compiled' cannot run this batch: <URDF text> takes pinocchio: "
                                          "joint 'joint2''s axis is not parallel"):
         simulate_batch(spatial, q0, q0, 0.01, dt=1e-3, backend="compiled")
