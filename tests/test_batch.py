@@ -83,7 +83,7 @@ def test_pinocchio_backend_on_a_urdf_arm_of_six_joints_matches_simulate():
     q0 = rng.uniform(-1.0, 1.0, (2, 6))
     v0 = rng.uniform(-0.5, 0.5, (2, 6))
     batch = simulate_batch(arm, q0, v0, 0.2, dt=1e-4, samples=3)
-    assert batch.backend == "pinocchio"  # auto: a URDF arm is not known to be the two-link arm
+    assert batch.backend == "pinocchio"  # auto: ur5 is not the planar two-link chain
     for i in range(2):
         ref = simulate(arm, q0[i], v0[i], 0.2, t_eval=batch.t, rtol=1e-12, atol=1e-12)
         assert np.max(np.abs(batch.q[:, i] - ref.q)) < 1e-9

@@ -45,9 +45,10 @@ def test_tip_position_is_the_closed_form_tip_in_the_x_z_plane(arm, rng):
         np.testing.assert_allclose(tip - base, [x, 0.0, z], atol=1e-12)
 
 
-def test_is_planar_two_link_only_for_arms_built_from_parameters(arm):
+def test_is_planar_two_link_is_what_the_model_is_not_where_it_came_from(arm):
     assert arm.is_planar_two_link
-    assert not load_arm(shipped_urdf_path("twolink.urdf")).is_planar_two_link
+    assert load_arm(shipped_urdf_path("twolink.urdf")).is_planar_two_link
+    assert load_arm(shipped_urdf_path("twolink.urdf")).parameters is None
 
 
 def test_point_list_from_an_array():
