@@ -294,6 +294,65 @@ def ode45_kernel(  # the tableau comes in as an argument: numba freezes globals 
 
 
 # ---------------------------------------------------------------------------------------
+# sin and cos in lanes: plain arithmetic that LLVM vectorises (libm's calls do not, and
+# numba's SVML route needs an llvmlite built with it).  Range reduction to
+# r = x - j pi/2, |r| <= pi/4, with pi/2 in three parts (Cody and Waite; Cephes' split of
+# pi/4, doubled): j P1 and j P2 are exact for |j| < 2^30, so x - j P1 - j P2 is exact and
+# only j P3 and the last subtraction round.  Then Cephes' minimax polynomials of sin and
+# cos on [-pi/4, pi/4] and the quadrant j mod 4 by selects.  Measured against libm
+# (tests/test_lane_trig.py): at most 2.5e-16 absolute (about 1 ulp of 1) for
+# |x| <= LANE_TRIG_BOUND; past it a caller must use libm (the reduction is not exact).
+# For the batch kernels on lanes (issue 23); not yet called by them.
+
+#: Largest |x| [rad] that :func:`lane_sincos` reduces exactly (2^29: |j| < 2^29 < 2^30).
+LANE_TRIG_BOUND = 536870912.0
+_TWO_OVER_PI = 0.63661977236758134308
+_PIO2_1, _PIO2_2, _PIO2_3 = 1.570796251296997, 7.549789415861596e-08, 5.390302858158119e-15
+_S1, _S2, _S3 = 1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6
+_S4, _S5, _S6 = -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1
+_C1, _C2, _C3 = -1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7
+_C4, _C5, _C6 = 2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2
+
+
+_ROUNDER = 6755399441055744.0  # 1.5 2^52: x + it - it is x rounded to an integer, for |x| < 2^51
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def lane_floor(x: float) -> float:
+    """``floor(x)`` as arithmetic and selects (numba's ``np.floor`` is a call to libm,
+    which stops the vectoriser); NaN stays NaN."""
+    rounded = (x + _ROUNDER) - _ROUNDER
+    below = rounded - 1.0 if rounded > x else rounded
+    return x if abs(x) >= 2251799813685248.0 else below  # 2^51: x is an integer already
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def lane_sincos(x: float) -> tuple[float, float]:
+    """``(sin x, cos x)`` without a branch or a call, for ``|x| <= LANE_TRIG_BOUND``
+    (NaN and infinity give NaN, as libm)."""
+    j = lane_floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - j * _PIO2_1) - j * _PIO2_2) - j * _PIO2_3
+    z = r * r
+    sin_r = r + r * z * (((((_S1 * z + _S2) * z + _S3) * z + _S4) * z + _S5) * z + _S6)
+    cos_r = 1.0 - 0.5 * z + z * z * (((((_C1 * z + _C2) * z + _C3) * z + _C4) * z + _C5) * z + _C6)
+    quadrant = j - 4.0 * lane_floor(0.25 * j)  # 0, 1, 2, 3
+    odd = (quadrant == 1.0) | (quadrant == 3.0)
+    sin_x = cos_r if odd else sin_r
+    cos_x = sin_r if odd else cos_r
+    sin_x = -sin_x if quadrant >= 2.0 else sin_x
+    cos_x = -cos_x if (quadrant == 1.0) | (quadrant == 2.0) else cos_x
+    return sin_x, cos_x
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
+def lane_sincos_array(x, sin_out, cos_out):  # noqa: ANN001, ANN201
+    """:func:`lane_sincos` of each entry of ``x``, fused multiply-adds allowed as in a
+    kernel on lanes (tests and the assembly check: this loop vectorises)."""
+    for i in range(x.size):
+        sin_out[i], cos_out[i] = lane_sincos(x[i])
+
+
+# ---------------------------------------------------------------------------------------
 # Fixed-step batch kernels: the methods of twolink_pin.simulation.batch.integrators, one motion's
 # whole integration at a time, with the sweeps' observers in the same loop.
 
