@@ -132,8 +132,8 @@ def markdown(results: dict[str, Any]) -> str:
             comp = fm.get("compute_seconds", {}).get(backend)
             row_cells = f"{comp:.3g} | {fm['motion_steps'] / comp / 1e6:.3g}" if comp else "— | —"
             out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} | {row_cells} |")
-        out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} (largest flip-time difference "
-                f"{fm['max_flip_time_difference_s']:.2g} s)."]
+        out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} ({100 * fm['disagreeing_fraction']:.2g} % "
+                "of the cells' first flips more than a step apart or in one map only)."]
     if "urdf_fast_path" in sec:
         uf = sec["urdf_fast_path"]
         out += ["", "## 7. The paper's arm from its URDF against the same arm built from TwoLinkParameters", "",
@@ -145,6 +145,12 @@ def markdown(results: dict[str, Any]) -> str:
             secs = uf["seconds"][kind]
             out.append(f"| {label} | {secs['urdf']:.3g} | {secs['parameters']:.3g} | {_num(uf['ratio'][kind])}x |")
     for t in results["targets"]:
+        if t.get("bound_ns"):
+            out += ["", f"**Where the time goes** ({t['name']}): {t['ns_per_motion_step']:.3g} ns per motion-step "
+                    f"(wall time over all threads) against {t['bound_ns']:.3g} ns that its arithmetic allows "
+                    f"({sec['throughput']['flops_per_motion_step']} flops per RK4 step over the measured peak of "
+                    f"{sec['throughput']['peak_gflops']:.3g} GFLOP/s, FMA chains on the same threads): "
+                    f"{100 * t['fraction_of_bound']:.2g} % of the bound."]
         if t.get("why"):
             out += ["", f"**{t['name']}**: {t['why']}"]
     out.append("")

@@ -59,12 +59,24 @@ def _why_short(entry: dict[str, Any], context: str, profile: list[dict[str, Any]
             f"was the goal ({by:.2g}x short). {context}" + (f" Profile (own time): {top}." if top else ""))
 
 
+def arithmetic_bound(th: dict[str, Any] | None) -> dict[str, Any]:
+    """The compiled batch's ns per motion-step (B = 2000) beside the bound its arithmetic
+    allows (flops per step over the measured peak) and the fraction of it reached."""
+    rate = _rate_at(th, 2000, "compiled") if th else None
+    peak, flops = (th or {}).get("peak_gflops"), (th or {}).get("flops_per_motion_step")
+    if not (rate and peak and flops):
+        return {}
+    ns, bound = 1e9 / rate, flops / peak
+    return {"ns_per_motion_step": ns, "bound_ns": bound, "fraction_of_bound": bound / ns}
+
+
 def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
     """The issue's targets, each with what was measured in this run and, when missed, why."""
     out = []
     th = sections.get("throughput")
     ratio = _ratio(_rate_at(th, 2000, "compiled"), _rate_at(th, 2000, "mujoco rollout")) if th else None
-    entry = _target("two-link batch, B = 2000, RK4, dt 1 ms, all cores: compiled vs mujoco.rollout", 30.0, ratio)
+    entry = _target("two-link batch, B = 2000, RK4, dt 1 ms, all cores: compiled vs mujoco.rollout", 80.0, ratio)
+    entry.update(arithmetic_bound(th))
     if entry["met"] is False:
         entry["profile"] = throughput.profile_batch("compiled")
         entry["why"] = _why_short(entry, "The compiled kernel integrates each motion whole (no Python per step); "

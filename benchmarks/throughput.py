@@ -19,6 +19,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 
 from twolink_pin import simulate_batch
@@ -90,6 +91,46 @@ class MujocoRollout:
         self._pools.clear()
 
 
+#: Floating-point operations of one motion's RK4 step on the lanes, counted in
+#: ``two_link._rk4_lanes`` (an FMA counts 2): 4 stages of 213 (3 ``lane_sincos`` of 48,
+#: the general form's 44, the torque's 12, the angles' 5, the powers' 8), 24 for the
+#: stage states and 36 for the update.
+FLOPS_PER_RK4_STEP = 4 * (3 * 48 + 44 + 12 + 5 + 8) + 24 + 36
+_CHAINS = 512  # independent FMA chains: 64 AVX-512 registers' worth, far past the latency
+
+
+@numba.njit(fastmath={"contract"}, cache=False, nogil=True)
+def _fma_chains(x: np.ndarray, rounds: int, width: int) -> None:
+    for _ in range(rounds):
+        for i in range(width):
+            v = x[i]
+            for _j in range(16):
+                v = v * 0.999999 + 1e-7
+            x[i] = v
+
+
+def peak_gflops(threads: int, seconds: float = 0.3) -> float:
+    """The machine's measured floating-point peak [GFLOP/s] on ``threads`` threads: each
+    runs :data:`_CHAINS` independent chains of FMAs (vectorised by LLVM, as the lanes),
+    the best of 3 runs of ``seconds``."""
+    import concurrent.futures
+    import time
+
+    x = np.ones((threads, _CHAINS))
+    _fma_chains(x[0], 1, _CHAINS)
+    rounds = 1000
+    best = 0.0
+    with concurrent.futures.ThreadPoolExecutor(threads) as pool:
+        for _ in range(3):
+            start = time.perf_counter()
+            list(pool.map(lambda row: _fma_chains(row, rounds, _CHAINS), list(x)))
+            elapsed = time.perf_counter() - start
+            best = max(best, threads * rounds * _CHAINS * 16 * 2 / elapsed / 1e9)
+            if elapsed < seconds:
+                rounds = int(rounds * seconds / max(elapsed, 1e-6)) + 1
+    return best
+
+
 def _steps(b: int, quick: bool) -> int:
     return min(200, max(5, 40_000 // b)) if quick else min(1000, max(10, 400_000 // b))
 
@@ -144,7 +185,8 @@ def run_throughput(*, quick: bool) -> dict[str, object]:
                 for b in sizes]
     finally:
         mj.close()
-    return {"arm": "two-link", "integrator": "rk4", "dt": DT, "threads": threads, "rows": rows}
+    return {"arm": "two-link", "integrator": "rk4", "dt": DT, "threads": threads, "rows": rows,
+            "peak_gflops": peak_gflops(threads), "flops_per_motion_step": FLOPS_PER_RK4_STEP}
 
 
 def run_threads(*, quick: bool) -> dict[str, object]:

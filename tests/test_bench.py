@@ -193,7 +193,7 @@ def test_quick_bench_reports_targets_as_ratios_and_memory(quick_run):
 def _sections(**over):  # noqa: ANN003, ANN202
     """Synthetic section results: every target met, unless ``over`` changes a number."""
     sections = {
-        "throughput": {"rows": [{"B": 2000, "motion_steps_per_second": {"compiled": 40.0, "mujoco rollout": 1.0}}]},
+        "throughput": {"rows": [{"B": 2000, "motion_steps_per_second": {"compiled": 90.0, "mujoco rollout": 1.0}}]},
         "batch_work_precision": {"arms": [{"arm": "ur5", "B": 2000, "t_final": 2.0, "speedup": 4.0, "at_target": {
             "twolink simulate_batch": {"setting": "rtol=1e-10", "mean_nfev": 900.0},
             "mujoco rollout": {"setting": "dt=0.002", "mean_nfev": 4000.0}}}]},
@@ -220,7 +220,7 @@ def test_each_verdict_follows_its_numbers(monkeypatch):
     assert all(t["met"] for t in suite.targets(_sections()))
     changed = {
         0: {"throughput": {"rows": [{"B": 2000,
-                                     "motion_steps_per_second": {"compiled": 20.0, "mujoco rollout": 1.0}}]}},
+                                     "motion_steps_per_second": {"compiled": 70.0, "mujoco rollout": 1.0}}]}},
         2: {"work_precision": {"at_target": {"speedup": 12.0}, "profile": []}},
         3: {"per_call": [{"arm": "two-link", "timings_us": {"forward_dynamics": {
             "twolink Arm.forward_dynamics": 3.0, "pinocchio aba": 1.2}}}]},

@@ -50,27 +50,53 @@ def packed_parameters(
     return PlanarTwoLink.from_parameters(p, stiffness=stiffness, rest_angle=rest_angle, damping=damping).packed()
 
 
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _mass(c, cos2):  # noqa: ANN001, ANN202
+    """``(m11, m12, det)`` of the mass matrix in θ-coordinates at ``cos(θ2 + δ)``."""
+    m11 = c[0] + 2.0 * c[1] * cos2
+    m12 = c[2] + c[1] * cos2
+    return m11, m12, m11 * c[2] - m12 * m12
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _solve(c, m11, m12, det, f1, f2):  # noqa: ANN001, ANN202
+    """``S M_θ^-1 f`` [rad/s^2] for the generalised force ``f`` in θ-coordinates."""
+    b, s = c[2], c[4]
+    return (b * f1 - m12 * f2) / det, s * ((m11 * f2 - m12 * f1) / det)
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _accelerations(c, q1, q2, v1, v2, cos2, sin2, cos12, cos1):  # noqa: ANN001, ANN202
+    """``(q1'', q2'', m11, m12, det)`` of the general form without a torque, given its
+    four trigonometric values ``cos, sin (θ2 + δ)``, ``cos (q1 + θ2 + φ2)`` and
+    ``cos (q1 + φ1)``: the operations of :func:`twolink_pin.model.planar.accelerations`.
+    ``c``: the packed constants (an array or a tuple)."""
+    a, s, g1, g2 = c[1], c[4], c[5], c[7]
+    k1, k2, r1, r2, d1, d2 = c[10], c[11], c[12], c[13], c[14], c[15]
+    w2 = s * v2
+    h = a * sin2
+    m11, m12, det = _mass(c, cos2)
+    g12 = g2 * cos12
+    rhs1 = h * (2.0 * v1 * w2 + w2 * w2) - g1 * cos1 - g12 - k1 * (q1 - r1) - d1 * v1
+    rhs2 = -h * v1 * v1 - g12 - s * k2 * (q2 - r2) - s * d2 * v2
+    a1, a2 = _solve(c, m11, m12, det, rhs1, rhs2)
+    return a1, a2, m11, m12, det
+
+
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """``out = dx/dt`` for ``x = [q1, q2, q1', q2']`` and packed constants ``c`` (the
     fields of :class:`~twolink_pin.model.planar.PlanarTwoLink`, in order): the operations of
-    :func:`twolink_pin.model.planar.accelerations`."""
-    m11_0, a, b, delta, s, g1, phi1, g2, phi2 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]
-    k1, k2, r1, r2, d1, d2 = c[10], c[11], c[12], c[13], c[14], c[15]
-    q1, q2, v1, v2 = x[0], x[1], x[2], x[3]
-    t2, w2 = s * q2, s * v2
-    c2 = math.cos(t2 + delta)
-    h = a * math.sin(t2 + delta)
-    m11 = m11_0 + 2.0 * a * c2
-    m12 = b + a * c2
-    g12 = g2 * math.cos(q1 + t2 + phi2)
-    rhs1 = h * (2.0 * v1 * w2 + w2 * w2) - g1 * math.cos(q1 + phi1) - g12 - k1 * (q1 - r1) - d1 * v1
-    rhs2 = -h * v1 * v1 - g12 - s * k2 * (q2 - r2) - s * d2 * v2
-    det = m11 * b - m12 * m12
-    out[0] = v1
-    out[1] = v2
-    out[2] = (b * rhs1 - m12 * rhs2) / det
-    out[3] = s * ((m11 * rhs2 - m12 * rhs1) / det)
+    :func:`twolink_pin.model.planar.accelerations`, with libm's sin and cos."""
+    delta, s, phi1, phi2 = c[3], c[4], c[6], c[8]
+    q1, q2 = x[0], x[1]
+    t2 = s * q2
+    a1, a2, _m11, _m12, _det = _accelerations(c, q1, q2, x[2], x[3], math.cos(t2 + delta), math.sin(t2 + delta),
+                                              math.cos(q1 + t2 + phi2), math.cos(q1 + phi1))
+    out[0] = x[2]
+    out[1] = x[3]
+    out[2] = a1
+    out[3] = a2
 
 
 def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
@@ -363,13 +389,8 @@ BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
 def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
     """``S M_θ^-1 S tau`` [rad/s^2]: what an input torque ``tau`` [N m] adds to the
     acceleration of :func:`derivative` (the same mass matrix, inverse written out)."""
-    m11_0, a, b, delta, s = c[0], c[1], c[2], c[3], c[4]
-    cos2 = math.cos(s * q2 + delta)
-    inertia11 = m11_0 + 2.0 * a * cos2
-    inertia12 = b + a * cos2
-    determinant = inertia11 * b - inertia12 * inertia12
-    u2 = s * tau2
-    return (b * tau1 - inertia12 * u2) / determinant, s * ((inertia11 * u2 - inertia12 * tau1) / determinant)
+    m11, m12, det = _mass(c, math.cos(c[4] * q2 + c[3]))
+    return _solve(c, m11, m12, det, tau1, c[4] * tau2)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
@@ -578,16 +599,157 @@ def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, AN
         observer[i] = o
 
 
+#: Motions the RK4 kernel steps together in SIMD lanes (8 doubles: one AVX-512 register).
+LANES = 8
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _lane_rates(k, q1, q2, v1, v2, tau1, tau2):  # noqa: ANN001, ANN202
+    """``(q1'', q2'', wild)`` of one lane under its torque: :func:`_accelerations` with
+    :func:`lane_sincos`, plus ``M^-1 tau``; ``wild`` when an angle is past
+    :data:`LANE_TRIG_BOUND`."""
+    s = k[4]
+    t2 = s * q2
+    x2, x12, x1 = t2 + k[3], q1 + t2 + k[8], q1 + k[6]
+    sin2, cos2 = lane_sincos(x2)
+    cos12 = lane_sincos(x12)[1]
+    cos1 = lane_sincos(x1)[1]
+    a1, a2, m11, m12, det = _accelerations(k, q1, q2, v1, v2, cos2, sin2, cos12, cos1)
+    u1, u2 = _solve(k, m11, m12, det, tau1, s * tau2)
+    wild = (abs(x2) > LANE_TRIG_BOUND) | (abs(x12) > LANE_TRIG_BOUND) | (abs(x1) > LANE_TRIG_BOUND)
+    return a1 + u1, a2 + u2, k[14] * (v1 * v1) + k[15] * (v2 * v2), tau1 * v1 + tau2 * v2, wild
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _rk4_lanes(k, x, u, h, width):  # noqa: ANN001, ANN202
+    """One RK4 step (:func:`_rk4`'s stages) of the ``width`` lanes of ``x`` (rows q1, q2,
+    q1', q2', dissipated, work of LANES each, in place; ``u`` the torques' 2 rows);
+    returns whether an angle was past :data:`LANE_TRIG_BOUND`.  ``width`` is LANES but
+    known only at run time: LLVM unrolls a loop of a constant 8 before its vectoriser
+    sees it (measured: scalar code, 10x slower)."""
+    half, sixth = 0.5 * h, h / 6.0
+    wild = False
+    for lane in range(width):
+        q1, q2, v1, v2 = x[lane], x[LANES + lane], x[2 * LANES + lane], x[3 * LANES + lane]
+        tau1, tau2 = u[lane], u[LANES + lane]
+        a1, a2, p1, r1, w1 = _lane_rates(k, q1, q2, v1, v2, tau1, tau2)
+        b3, b4 = v1 + half * a1, v2 + half * a2
+        b1, b2, p2, r2, w2 = _lane_rates(k, q1 + half * v1, q2 + half * v2, b3, b4, tau1, tau2)
+        c3, c4 = v1 + half * b1, v2 + half * b2
+        c1, c2, p3, r3, w3 = _lane_rates(k, q1 + half * b3, q2 + half * b4, c3, c4, tau1, tau2)
+        d3, d4 = v1 + h * c1, v2 + h * c2
+        d1, d2, p4, r4, w4 = _lane_rates(k, q1 + h * c3, q2 + h * c4, d3, d4, tau1, tau2)
+        x[lane] = q1 + sixth * (v1 + 2.0 * (b3 + c3) + d3)
+        x[LANES + lane] = q2 + sixth * (v2 + 2.0 * (b4 + c4) + d4)
+        x[2 * LANES + lane] = v1 + sixth * (a1 + 2.0 * (b1 + c1) + d1)
+        x[3 * LANES + lane] = v2 + sixth * (a2 + 2.0 * (b2 + c2) + d2)
+        x[4 * LANES + lane] = x[4 * LANES + lane] + sixth * (p1 + 2.0 * (p2 + p3) + p4)
+        x[5 * LANES + lane] = x[5 * LANES + lane] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
+        wild = wild | w1 | w2 | w3 | w4
+    return wild
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _observe_lanes(o, t, x, flips, peaks, width):  # noqa: ANN001, ANN202
+    """:func:`_observe` on the lanes (``o``: :data:`OBSERVER_COLUMNS` rows of LANES), as selects."""
+    if peaks:
+        for lane in range(width):
+            for j in range(2):
+                speed, peak = abs(x[(2 + j) * LANES + lane]), o[(_PEAK + j) * LANES + lane]
+                o[(_PEAK + j) * LANES + lane] = speed if (speed > peak) | (speed != speed) else peak
+    if flips:
+        for lane in range(width):
+            prev_t = o[_PREV_T * LANES + lane]
+            for j in range(2):
+                theta = x[lane] if j == 0 else x[lane] + x[LANES + lane]
+                level = lane_floor((theta - 0.5 * math.pi) / (2.0 * math.pi))
+                prev, n_prev = o[(_PREV_THETA + j) * LANES + lane], o[(_PREV_LEVEL + j) * LANES + lane]
+                flip = o[(_FLIP + j) * LANES + lane]
+                top = 0.5 * math.pi + 2.0 * math.pi * (n_prev + 1.0 if theta > prev else n_prev)
+                crossed = (level != n_prev) & (flip != flip)
+                at = prev_t + (top - prev) / (theta - prev) * (t - prev_t)
+                o[(_FLIP + j) * LANES + lane] = at if crossed else flip
+                o[(_PREV_LEVEL + j) * LANES + lane] = level
+                o[(_PREV_THETA + j) * LANES + lane] = theta
+            o[_PREV_T * LANES + lane] = t
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
+def _record_lanes(c, first, n, s, x, out, dissipating, working):  # noqa: ANN001, ANN202
+    """:func:`_record` of the block's ``n`` motions from ``first`` (energies with libm)."""
+    y, w = np.empty(4), np.empty(2)
+    for lane in range(n):
+        for j in range(4):
+            y[j] = x[j * LANES + lane]
+        w[0], w[1] = x[4 * LANES + lane], x[5 * LANES + lane]
+        _record(c, first + lane, s, y, w, out, dissipating, working)
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
+def integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """RK4 of motions ``first .. min(stop, first + LANES) - 1`` (see
+    :func:`integrate_batch_parallel`) in SIMD lanes, :func:`lane_sincos` for sin and cos;
+    spare lanes repeat the last motion, their results dropped.  Returns False, the
+    observer untouched, when an angle passed :data:`LANE_TRIG_BOUND` (the caller then
+    runs the motions alone, on libm).  Fused multiply-adds allowed (``contract``),
+    nothing else of fastmath: NaN and infinity keep their meaning."""
+    _method, steps, stride, t_final, dissipating, flips, peaks = run
+    width = int(stride > 0) * LANES  # LANES, not a constant to LLVM (see _rk4_lanes)
+    h = t_final / steps
+    k = (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15])
+    n = min(LANES, stop - first)
+    x, u, o = np.zeros(6 * LANES), np.zeros(2 * LANES), np.zeros(OBSERVER_COLUMNS * LANES)
+    working = tau.shape[0] > 0
+    observed = flips or peaks
+    for lane in range(LANES):
+        i = first + min(lane, n - 1)
+        x[lane], x[LANES + lane], x[2 * LANES + lane], x[3 * LANES + lane] = q0[i, 0], q0[i, 1], v0[i, 0], v0[i, 1]
+        if working:
+            u[lane], u[LANES + lane] = tau[i, 0], tau[i, 1]
+        if observed:
+            for j in range(OBSERVER_COLUMNS):
+                o[j * LANES + lane] = observer[i, j]
+    _record_lanes(c, first, n, 0, x, out, dissipating, working)
+    for s in range(1, steps // stride + 1):
+        for step in range((s - 1) * stride + 1, s * stride + 1):
+            if _rk4_lanes(k, x, u, h, width):
+                return False
+            if observed:
+                _observe_lanes(o, t_final * step / steps, x, flips, peaks, width)
+        _record_lanes(c, first, n, s, x, out, dissipating, working)
+    if observed:
+        for lane in range(n):
+            for j in range(OBSERVER_COLUMNS):
+                observer[first + lane, j] = o[j * LANES + lane]
+    return True
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
+def _block_or_alone(first, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN202
+    """:func:`integrate_rk4_lanes`, or where it met an angle past its sin and cos's
+    range, each motion of the block alone (:func:`integrate_motion`, libm; it rewrites
+    every sample from the first)."""
+    if not integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):
+        for i in range(first, min(stop, first + LANES)):
+            out[4][i] = True
+            integrate_motion(i, c, run, q0, v0, tau, observer, out)
+
+
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def integrate_batch(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` on the calling thread (see :func:`integrate_batch_parallel`)."""
-    for i in range(start, stop):
-        integrate_motion(i, c, run, q0, v0, tau, observer, out)
+    if run[0] == 0:  # RK4: LANES motions at a time
+        for first in range(start, stop, LANES):
+            _block_or_alone(first, stop, c, run, q0, v0, tau, observer, out)
+    else:
+        for i in range(start, stop):
+            integrate_motion(i, c, run, q0, v0, tau, observer, out)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
 def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
-    """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over motions.
+    """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over
+    motions (RK4: over blocks of :data:`LANES` motions, :func:`integrate_rk4_lanes`).
 
     ``c``: :func:`packed_parameters`; ``run = (method, steps, stride, t_final,
     dissipating, flips, peaks)``: the method (:data:`BATCH_METHODS`), ``steps`` steps of
@@ -600,8 +762,12 @@ def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  
     dissipated [J] (written when ``dissipating``) and work [J] (written with a torque),
     ``finite (B,)``), cleared when a sample is non-finite.
     """
-    for i in numba.prange(start, stop):
-        integrate_motion(i, c, run, q0, v0, tau, observer, out)
+    if run[0] == 0:  # RK4: blocks of LANES motions in parallel
+        for block in numba.prange((stop - start + LANES - 1) // LANES):
+            _block_or_alone(start + block * LANES, stop, c, run, q0, v0, tau, observer, out)
+    else:
+        for i in numba.prange(start, stop):
+            integrate_motion(i, c, run, q0, v0, tau, observer, out)
 
 
 # ---------------------------------------------------------------------------------------
