@@ -2,7 +2,7 @@
 
 The MJCF is built from the Pinocchio model itself (joint placements, the inertia of
 each joint's body with fixed children already merged, joint axes), not re-read from
-the URDF, so both engines see the same numbers.  Following SPEC.md section 6:
+the URDF, so both engines see the same numbers.  It has
 ``<compiler angle="radian"/>`` (MuJoCo reads angles, ``springref`` included, as
 degrees otherwise), each hinge carries the arm's ``stiffness`` [N m/rad],
 ``springref`` [rad] and ``damping`` [N m s/rad], there are no geoms, and contacts and

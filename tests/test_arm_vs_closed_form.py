@@ -1,4 +1,4 @@
-"""Pinocchio's model (through Arm) against the closed form of SPEC.md section 2, for
+"""Pinocchio's model (through Arm) against the closed form of docs/model.md §2, for
 random parameters and states, springs with rest angles and damping included."""
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def test_derivatives_include_the_spring_and_damper() -> None:
 
 
 def test_paper_initial_energy_from_the_shipped_urdf() -> None:
-    # SPEC.md section 4: 17.4636 J at q = (pi/3, pi/4), rest, with g = 9.8.
+    # The paper's total energy (docs/model.md §4): 17.4636 J at q = (pi/3, pi/4), rest, with g = 9.8.
     arm = load_arm(shipped_urdf_path("twolink.urdf"), gravity=9.8)
     e = arm.energy([np.pi / 3, np.pi / 4], [0.0, 0.0])
     assert round(e.total, 4) == 17.4636

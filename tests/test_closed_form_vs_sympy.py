@@ -1,4 +1,4 @@
-"""The closed form of SPEC.md section 2 against a sympy Euler-Lagrange derivation from
+"""The closed form of docs/model.md §2 against a sympy Euler-Lagrange derivation from
 positions (twolink_pin.symbolic): this is what proves the corrected equations."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Public methods that the rest of the library does not call, each held against an
-independent value (the closed form of SPEC.md section 2)."""
+independent value (the closed form of docs/model.md §2)."""
 
 from __future__ import annotations
 

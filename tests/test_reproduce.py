@@ -23,7 +23,7 @@ from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
 from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
 
 Q0 = (math.pi / 3, math.pi / 4)
-#: SPEC.md section 4 (the paper's printed values, the reproduction target).
+#: docs/model.md §4 (the paper's printed values, the reproduction target).
 PAPER_V = {"v1_range": (-10.9336, 10.7907), "v2_range": (-30.5479, 28.8705)}
 
 
@@ -222,7 +222,7 @@ def test_spring_analysis_section_matches_the_closed_form(doc):
     np.testing.assert_allclose(found, np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
 
 
-#: The paper's published numbers (SPEC.md section 4), typed here from the paper.
+#: The paper's published numbers (docs/model.md §4), typed here from the paper.
 PAPER_PUBLISHED = {"q1(10 s)": -9.8314, "q2(10 s)": 6.6568, "min q1'": -10.9336, "max q1'": 10.7907,
                    "min q2'": -30.5479, "max q2'": 28.8705, "max T": 36.7360, "min V": -19.1888}
 

@@ -17,7 +17,7 @@ Q0 = (math.pi / 3, math.pi / 4)
 
 
 def closed_form_run(p, q0, v0, t, *, stiffness=None, rest=None, damping=None):
-    """SPEC.md section 2 integrated with solve_ivp, independently of simulate()."""
+    """The equations of docs/model.md §2 integrated with solve_ivp, independently of simulate()."""
 
     def rhs(_t, x):
         a = closed_form.forward_dynamics(p, x[:2], x[2:], stiffness=stiffness, rest_angle=rest, damping=damping)
@@ -63,7 +63,7 @@ def test_small_oscillation_runs_at_the_linearised_frequencies():
     arm = load_arm(p, springs=list(PAPER_SPRINGS))
     q_eq = np.array([math.pi / 2, 0.0])  # G(q_eq) = 0 and the springs are at rest
     k = np.array([s.stiffness for s in PAPER_SPRINGS])
-    # dG/dq written out from SPEC.md section 2, at q_eq.
+    # dG/dq written out from docs/model.md §2, at q_eq.
     a, b = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g, p.m2 * p.lc2 * p.g
     s1, s12 = math.sin(q_eq[0]), math.sin(q_eq.sum())
     dg = np.array([[-a * s1 - b * s12, -b * s12], [-b * s12, -b * s12]])

@@ -1,4 +1,4 @@
-r"""The paper's two-link arm in closed form: SPEC.md section 2, written out by hand.
+r"""The paper's two-link arm in closed form: docs/model.md §2, written out by hand.
 
 This module is the readable form of the paper's *corrected* equations of motion and the
 independent reference the Pinocchio model is tested against.  It uses nothing but
@@ -115,7 +115,7 @@ def forward_dynamics(
     rest_angle: ArrayLike | None = None,
     damping: ArrayLike | None = None,
 ) -> FloatArray:
-    """Joint accelerations [rad/s^2] solving SPEC.md eq. of motion, shape ``(..., 2)``.
+    """Joint accelerations [rad/s^2] solving the equation of motion of docs/model.md §2.1, shape ``(..., 2)``.
 
     ``a = M^-1 (tau - C v - G - K (q - q0) - D v)``, with the 2x2 inverse written out.
     """
@@ -168,7 +168,7 @@ def energy(
     stiffness: ArrayLike | None = None,
     rest_angle: ArrayLike | None = None,
 ) -> Energy:
-    """Kinetic, gravitational, spring and total energy [J] (SPEC.md section 2)."""
+    """Kinetic, gravitational, spring and total energy [J] (docs/model.md §2.2)."""
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
     m = mass_matrix(p, q)

@@ -50,7 +50,7 @@ def _check_finite(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class TwoLinkParameters:
-    """Geometry and inertia of the planar two-link arm of SPEC.md section 1.
+    """Geometry and inertia of the planar two-link arm of docs/model.md §1.
 
     q1 is link 1's angle from the horizontal, q2 link 2's angle relative to link 1; the
     arm moves in a vertical plane with gravity ``g`` pointing down.

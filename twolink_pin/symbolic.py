@@ -1,5 +1,5 @@
 r"""The two-link arm's equations of motion derived symbolically (sympy), and the
-evidence for the paper's errata (SPEC.md section 3).
+evidence for the paper's errata (docs/model.md §3).
 
 The derivation starts from positions, not from the paper's energies: the centres of
 mass are at
@@ -143,9 +143,9 @@ def paper_spring_terms() -> Any:
 
 
 def errata_evidence() -> list[dict[str, Any]]:
-    """Each symbolic erratum of SPEC.md section 3 with the derivation that shows it.
+    """Each symbolic erratum of docs/model.md §3 with the derivation that shows it.
 
-    Returns a list of dicts with keys ``erratum`` (number in SPEC.md section 3),
+    Returns a list of dicts with keys ``erratum`` (number in docs/model.md §3),
     ``equations`` (the paper's equation numbers), ``printed``, ``derived``,
     ``difference`` (printed - derived, simplified; all as strings), ``paper_wrong``
     (bool: the difference is not identically zero), ``vanishes_when`` (the special

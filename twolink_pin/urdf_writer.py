@@ -1,13 +1,13 @@
 """Writing the URDF of a planar two-link arm, springs and damping included.
 
-The structure (SPEC.md section 1): ``base_link`` -> fixed ``mount`` joint rotated by
+The structure (docs/model.md §5.1): ``base_link`` -> fixed ``mount`` joint rotated by
 rpy = (pi/2, 0, 0), so that the arm moves in the world x-z plane -> ``joint1`` about its
 local z axis -> ``link1`` -> ``joint2`` at (l1, 0, 0) -> ``link2`` -> fixed ``tip_joint``
 at (l2, 0, 0) -> ``tip``.  Both moving joints are ``continuous``: a torsion spring winds
 up, so the angles are never bounded or wrapped.
 
 Written with ElementTree, the spring tags (``springStiffness``, ``springReference``) as
-``<gazebo>`` elements (SPEC.md section 5); every number as its shortest round-trip decimal.
+``<gazebo>`` elements (docs/model.md §5.1); every number as its shortest round-trip decimal.
 """
 
 from __future__ import annotations

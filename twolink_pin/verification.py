@@ -1,7 +1,7 @@
 """Agreement figures of the arm model against independent references.
 
 ``twolink verify`` prints them; the test suite checks the same comparisons with its own
-code and tolerances. References: the closed form (SPEC.md section 2), a sympy
+code and tolerances. References: the closed form (docs/model.md §2), a sympy
 Euler-Lagrange derivation from positions (:mod:`twolink_pin.symbolic`), central finite
 differences, and the round trip ``inverse_dynamics(forward_dynamics(tau)) = tau``.
 """
@@ -75,7 +75,7 @@ def pinocchio_vs_closed_form(arms: int = 20, states: int = 10, seed: int = 0) ->
     }
     n = arms * states
     return [
-        Agreement(names[k], "tau itself" if k == "ID(FD)" else "closed form (SPEC.md 2)", worst[k], n)
+        Agreement(names[k], "tau itself" if k == "ID(FD)" else "closed form (docs/model.md §2)", worst[k], n)
         for k in worst
     ]
 

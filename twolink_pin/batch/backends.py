@@ -1,7 +1,7 @@
 r"""Right-hand sides of the batch integrator: joint accelerations of ``b`` states at once.
 
 Both backends evaluate the arm's equation of motion with springs and damping
-(SPEC.md section 2) for a batch of states ``q, v`` of shape ``(b, nv)``:
+(docs/model.md §2) for a batch of states ``q, v`` of shape ``(b, nv)``:
 
 .. math::
 
@@ -94,7 +94,7 @@ class ClosedFormBackend:
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray | None = None) -> np.ndarray:
         """Joint accelerations [rad/s^2], shape ``(b, 2)``, of states ``(b, 2)`` under the torques ``tau``.
 
-        SPEC.md section 2 solved with the 2x2 inverse written out; temporaries are
+        docs/model.md §2 solved with the 2x2 inverse written out; temporaries are
         updated in place (about 15 % faster at b = 2000 than fresh arrays per term).
         """
         q1, q2 = q[:, 0], q[:, 1]

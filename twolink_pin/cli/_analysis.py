@@ -74,8 +74,8 @@ def intervals(text: str, what: str, nv: int) -> list[tuple[float, float]]:
 
 
 def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--motion SPEC``, ``--samples N`` and ``--max-samples N``."""
-    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
+    """``--motion MOTION``, ``--samples N`` and ``--max-samples N``."""
+    parser.add_argument("--motion", required=True, metavar="MOTION", help=MOTION_HELP)
     parser.add_argument("--samples", type=int, default=None, metavar="N",
                         help="samples of a quintic or sine motion (default 401 / 50 per period)")
     parser.add_argument("--max-samples", type=int, default=None, metavar="N",

@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="velocity gain: pd [N m s/rad] (default 20), computed-torque [1/s] (default 20)")
     parser.add_argument("--compensate", default="gravity+springs", choices=("gravity+springs", "gravity", "none"),
                         help="pd: what the PD term is added to (default gravity+springs)")
-    parser.add_argument("--motion", default=None, metavar="SPEC",
+    parser.add_argument("--motion", default=None, metavar="MOTION",
                         help="computed-torque reference, as for 'twolink torques' (default quintic:Q0:Q_REF:2)")
     parser.add_argument("--lqr-q", default="1", metavar="W[,W...]",
                         help="lqr state weights, one or 2 nv numbers (q then v) (default 1)")

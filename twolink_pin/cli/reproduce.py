@@ -14,7 +14,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Redo the paper's Section 5 run under each reading of its inertia; write the comparison table, "
             "Figs. 2-4, the chaos study (tolerance, initial state, Lyapunov exponent), the errata with "
-            "evidence and the spring-attached runs of its future work into DIR."
+            "evidence and the spring-attached runs of its future work into DIR. The model and the errata "
+            "are set out in docs/model.md (the errata in §3)."
         ),
     )
     parser.add_argument("--out", default=None, metavar="DIR", help="output folder (default ./reproduce-output)")

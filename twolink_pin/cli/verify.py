@@ -14,7 +14,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "verify",
         help="measure the model against the closed form, sympy and finite differences",
         description="Print the worst relative error of each comparison of the Pinocchio model "
-        "against an independent reference, over seeded random arms and states.",
+        "against an independent reference, over seeded random arms and states. The closed form and the "
+        "derivation the sympy reference repeats are in docs/model.md §2.",
     )
     parser.add_argument("--quick", action="store_true", help="fewer random cases")
     parser.add_argument("--json", action="store_true", help="print JSON")

@@ -1,4 +1,4 @@
-"""The two-link arm's compiled kernels: its state derivative (SPEC.md section 2 on
+"""The two-link arm's compiled kernels: its state derivative (docs/model.md §2 on
 scalars) and the solvers that call it.
 
 The derivative does the operations of :func:`twolink_pin.closed_form.state_derivative`
@@ -94,7 +94,7 @@ def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     out[3] = (m11 * rhs2 - m12 * rhs1) / det
 
 
-#: Equation forms the compiled solvers know: derived (SPEC.md) and printed (the paper).
+#: Equation forms the compiled solvers know: derived (docs/model.md §2) and printed (the paper).
 FORMS = {"derived": 0, "printed": 1}
 
 
@@ -308,7 +308,7 @@ def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
-    """Kinetic, gravity, spring and total energy [J] of one state (SPEC.md section 2, packed constants)."""
+    """Kinetic, gravity, spring and total energy [J] of one state (docs/model.md §2.2, packed constants)."""
     m11_0, a, b, g1, g2 = c[0], c[1], c[2], c[3], c[4]
     k1, k2, r1, r2 = c[5], c[6], c[7], c[8]
     cos2 = math.cos(q2)

@@ -135,7 +135,8 @@ def reproduce(
 def _preamble(ctx: Context, seconds: float) -> str:
     return ("Denizhan, 'Dynamic Modelling of the Spring Attached Two-Link Planar Manipulator', IJCESEN 9(2), 2023, "
             "Section 5, redone with twolink-pin (Pinocchio's ABA; SciPy's integrators; MATLAB's ode45 "
-            "re-implemented step for step). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
+            "re-implemented step for step; the model, its conventions and the paper's errata: `docs/model.md` of "
+            "the twolink-pin repository). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
             + f" Made by `twolink reproduce` in {seconds:.1f} s.")
 
 

@@ -1,4 +1,4 @@
-"""The paper's errata (SPEC.md section 3), each with the evidence this code produced:
+"""The paper's errata (docs/model.md §3), each with the evidence this code produced:
 the sympy Euler-Lagrange derivation (:mod:`twolink_pin.symbolic`) for the printed
 equations, a simulation of the printed-sign spring for the energy it would inject, and
 the numbers of the table and chaos sections for the inertia and the final angles.
@@ -79,7 +79,9 @@ def section(ctx: Context) -> SectionResult:
 
     table = ctx.results.get("paper_table", {})
     chaos = ctx.results.get("chaos", {})
-    lines = ["## Errata of the paper, with the evidence", ""]
+    lines = ["## Errata of the paper, with the evidence", "",
+             "Numbered as in `docs/model.md` §3 of the twolink-pin repository, which derives the equations "
+             "(§2) and says what each erratum changes.", ""]
     for item in symbolic:
         lines += [f"**{item['erratum']}. Eqs. {item['equations']}: {item['what']}.** "
                   f"Derived by sympy from L = T - V - U; printed minus derived = `{item['difference']}` "

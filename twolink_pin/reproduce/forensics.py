@@ -120,7 +120,7 @@ def settings() -> list[tuple[float, float]]:
 
 def published_numbers(p: TwoLinkParameters, q: np.ndarray, v: np.ndarray) -> dict[str, float]:
     """The run's value of each of :data:`SOLVER_DEPENDENT`, read off its samples as the
-    paper read its own (extremes over the output points, energies by SPEC.md)."""
+    paper read its own (extremes over the output points, energies by docs/model.md §2.2)."""
     e = closed_form.energy(p, q, v)
     values = {"q1(10 s)": float(q[-1, 0]), "q2(10 s)": float(q[-1, 1]),
               "min q1'": float(v[:, 0].min()), "max q1'": float(v[:, 0].max()),

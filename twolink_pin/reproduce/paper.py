@@ -1,4 +1,4 @@
-"""What the paper printed: the numbers of its Section 5 (SPEC.md section 4), the target of
+"""What the paper printed: the numbers of its Section 5 (docs/model.md §4), the target of
 the reproduction, with the precision they were printed to."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ PRINTED_DIGITS = 0.5 * PRINTED_UNIT
 #: The paper's sample count: MATLAB's ode45 returns 1 + Refine x steps rows (Refine = 4).
 PAPER_SAMPLES = 921
 
-#: SPEC.md section 4, with units; pairs are (start, end) or (min, max).
+#: docs/model.md §4, with units; pairs are (start, end) or (min, max).
 PAPER_TABLE: tuple[tuple[str, str, str, tuple[float, ...]], ...] = (
     ("energy", "total energy (constant)", "J", (17.4636,)),
     ("q_initial", "q1, q2 at t = 0", "rad", (1.0472, 0.7854)),

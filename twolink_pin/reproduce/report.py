@@ -1,4 +1,4 @@
-"""The reproduction table (SPEC.md section 4: the paper's value against each inertia
+"""The reproduction table (docs/model.md §4: the paper's value against each inertia
 reading, with a verdict), the decision of which reading reproduces the paper, and the
 writing of ``report.md`` and ``report.json``.
 
@@ -122,7 +122,7 @@ def _fmt(values: list[float], key: str) -> str:
 
 
 def section(ctx: Context) -> SectionResult:
-    """The SPEC.md section 4 table, the energy drift, and the reading that reproduces the paper."""
+    """The table of docs/model.md §4, the energy drift, and the reading that reproduces the paper."""
     data = table(ctx)
     ctx.chosen_reading = data["chosen_reading"]
     readings = [r.reading for r in ctx.free_runs()]
