@@ -22,6 +22,8 @@ from twolink_pin.reproduce.chaos import horizon, largest_lyapunov_exponent, vari
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
 from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
 
+from .test_cited_files import cited_paths, missing_files
+
 Q0 = (math.pi / 3, math.pi / 4)
 #: docs/model.md §4 (the paper's printed values, the reproduction target).
 PAPER_V = {"v1_range": (-10.9336, 10.7907), "v2_range": (-30.5479, 28.8705)}
@@ -278,3 +280,9 @@ def test_the_energy_inconsistency_is_the_runs_drift(doc):
     accurate = simulate(load_arm(p), Q0, (0, 0), 10.0, t_eval=run.t)
     ea = closed_form.energy(p, accurate.q, accurate.v)
     assert abs(ea.kinetic.max() - (ea.total[0] - ea.gravity.min())) < 1e-6
+
+
+def test_every_repository_file_the_report_names_exists(result):
+    text = (result.out_dir / "report.md").read_text()
+    assert ("path", "docs/model.md") in set(cited_paths(text))
+    assert missing_files(text, None) == []  # its links, to the figures beside it, are checked above
