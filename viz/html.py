@@ -112,24 +112,50 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
                f"{meta.method} rtol {meta.rtol:g}; relative energy drift {drift:.2e}; "
                f"animation {len(frames.times)} frames at {fps:g} fps. "
                "Play and scrub with the bar below (or meshcat's Animations panel), or click a plot.")
+    body = ("<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
+            f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
+            "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
+            "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
+            "aria-label=\"animation time\"></div>"
+            "<div id=\"plots\"></div></div>\n</div>\n")
+    return document(title, body, data, ("plots.js", "page.js"))
+
+
+def document(title: str, body: str, data: dict, scripts: Sequence[str], styles: Sequence[str] = ("page.css",)) -> str:
+    """A self-contained page: ``styles`` and ``scripts`` (files of this package) inlined,
+    after meshcat's viewer script and ``data`` as the JSON of ``<script id="twolink-data">``."""
     # Inside <script> the HTML parser reacts to "<!--", "<script" and "</script": no "<",
     # ">" or "&" may reach it. JSON allows them only inside strings, where \u escapes
     # stand for them exactly (JSON.parse restores the text).
     payload = (json.dumps(data, separators=(",", ":"))
                .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
+    css = "".join(_asset(name) for name in styles)
+    js = "".join(f"<script>\n{_asset(name)}</script>\n" for name in scripts)
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        f"<title>{html.escape(title)}</title>\n<style>\n{_asset('page.css')}</style>\n</head>\n<body>\n"
-        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
-        f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
-        "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
-        "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
-        "aria-label=\"animation time\"></div>"
-        "<div id=\"plots\"></div></div>\n</div>\n"
+        f"<title>{html.escape(title)}</title>\n<style>\n{css}</style>\n</head>\n<body>\n{body}"
         f"<script>\n{_meshcat_script()}\n</script>\n"
         f"<script id=\"twolink-data\" type=\"application/json\">{payload}</script>\n"
-        f"<script>\n{_asset('page.js')}</script>\n</body>\n</html>\n"
+        f"{js}</body>\n</html>\n"
     )
+
+
+def write_page(text: str, path: str | os.PathLike) -> int:
+    """Write the page ``text`` atomically (temporary file, then rename); return its size [bytes].
+
+    Raises:
+        VizError: the folder does not exist or the file cannot be written.
+    """
+    raw = text.encode("utf-8")
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise VizError(f"cannot write {target}: the folder {folder} does not exist")
+    try:
+        write_bytes(target, raw)
+    except OSError as err:
+        raise VizError(f"cannot write {target}: {err}") from err
+    return len(raw)
 
 
 def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fps: float = DEFAULT_FPS,
@@ -154,13 +180,4 @@ def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fp
         TrajectoryMismatchError: the trajectory's joints are not the arm's.
         VizError: bad fps, a geometry that cannot be drawn, or the file cannot be written.
     """
-    text = page_html(arm, trajectory, fps=fps, title=title).encode("utf-8")
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise VizError(f"cannot write {target}: the folder {folder} does not exist")
-    try:
-        write_bytes(target, text)
-    except OSError as err:
-        raise VizError(f"cannot write {target}: {err}") from err
-    return len(text)
+    return write_page(page_html(arm, trajectory, fps=fps, title=title), path)

@@ -1,6 +1,6 @@
 // twolink-pin: the offline page of one recorded motion.  The meshcat viewer (inlined
 // before this script) draws the arm and replays its animation; this script loads the
-// scene from the embedded data, draws the plots as SVG, keeps a cursor on them at the
+// scene from the embedded data, draws the plots as SVG (plots.js, inlined before it), keeps a cursor on them at the
 // animation's time, reveals the tip trail up to that time, and seeks on request
 // (URL fragment "#t=SECONDS", the slider, a click on a plot, or window.twolink.seek(t));
 // the button or the space bar plays and pauses.
@@ -23,59 +23,13 @@
     return a.length ? a[0].time : 0;
   }
 
-  // ---------------------------------------------------------------- plots (SVG)
-  var NS = "http://www.w3.org/2000/svg", W = 460, H = 170, L = 52, R = 8, T = 22, B = 26;
-  var cursors = [];
-  function el(name, attrs, parent) {
-    var e = document.createElementNS(NS, name);
-    for (var k in attrs) e.setAttribute(k, attrs[k]);
-    if (parent) parent.appendChild(e);
-    return e;
-  }
-  function niceTicks(lo, hi, n) {
-    var step = Math.pow(10, Math.floor(Math.log10((hi - lo) / n || 1)));
-    [1, 2, 5, 10].some(function (m) { if ((hi - lo) / (step * m) <= n) { step *= m; return true; } return false; });
-    var out = [];
-    for (var v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-12 ? 0 : v);
-    return out;
-  }
-  var tx = function (t) { return L + (W - L - R) * (t - data.plot_t[0]) / ((data.plot_t[data.plot_t.length - 1] - data.plot_t[0]) || 1); };
+  // ---------------------------------------------------------------- plots (SVG, plots.js)
+  var plotT = data.plot_t, cursors = [];
   data.plots.forEach(function (plot) {
     var box = document.createElement("figure");
     box.className = "plot";
     document.getElementById("plots").appendChild(box);
-    var svg = el("svg", {viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": plot.title}, box);
-    var lo = Infinity, hi = -Infinity;
-    plot.series.forEach(function (s) { s.values.forEach(function (v) { if (v < lo) lo = v; if (v > hi) hi = v; }); });
-    if (!(hi > lo)) { lo -= 1; hi += 1; }
-    var pad = 0.05 * (hi - lo); lo -= pad; hi += pad;
-    var ty = function (v) { return T + (H - T - B) * (hi - v) / (hi - lo); };
-    niceTicks(lo, hi, 5).forEach(function (v) {
-      el("line", {x1: L, x2: W - R, y1: ty(v), y2: ty(v), "class": "grid"}, svg);
-      el("text", {x: L - 4, y: ty(v) + 4, "class": "tick", "text-anchor": "end"}, svg).textContent = +v.toPrecision(3);
-    });
-    niceTicks(data.plot_t[0], data.plot_t[data.plot_t.length - 1], 6).forEach(function (t) {
-      el("text", {x: tx(t), y: H - 8, "class": "tick", "text-anchor": "middle"}, svg).textContent = +t.toPrecision(3);
-    });
-    el("text", {x: L - 12, y: H - 8, "class": "tick", "text-anchor": "end"}, svg).textContent = "t [s]";
-    el("text", {x: L, y: 14, "class": "title"}, svg).textContent = plot.title + " [" + plot.unit + "]";
-    var caption = document.createElement("figcaption");
-    plot.series.forEach(function (s) {
-      var label = document.createElement("span");
-      label.style.color = s.colour;
-      label.textContent = s.label;
-      caption.appendChild(label);
-      var pts = s.values.map(function (v, i) { return tx(data.plot_t[i]).toFixed(1) + "," + ty(v).toFixed(1); });
-      el("polyline", {points: pts.join(" "), fill: "none", stroke: s.colour, "stroke-width": 1.3}, svg);
-    });
-    box.appendChild(caption);
-    el("rect", {x: L, y: T, width: W - L - R, height: H - T - B, "class": "frame"}, svg);
-    cursors.push(el("line", {x1: L, x2: L, y1: T, y2: H - B, "class": "cursor"}, svg));
-    svg.addEventListener("click", function (evt) {
-      var r = svg.getBoundingClientRect(), x = (evt.clientX - r.left) * W / r.width;
-      var first = data.plot_t[0], last = data.plot_t[data.plot_t.length - 1];
-      seek(first + (x - L) / (W - L - R) * (last - first) - t0);
-    });
+    cursors.push(TwolinkPlots.draw(box, plotT, plot, function (t) { seek(t - t0); }));
   });
 
   // ---------------------------------------------------------------- trail and time
@@ -102,8 +56,7 @@
     var t = now();
     if (t !== shown) {
       shown = t;
-      var x = tx(t0 + t);
-      cursors.forEach(function (c) { c.setAttribute("x1", x); c.setAttribute("x2", x); });
+      cursors.forEach(function (c) { c.cursor(t0 + t); });
       readout.textContent = "t = " + (t0 + t).toFixed(2) + " s";
       if (document.activeElement !== slider) slider.value = t;
       var line = trailObject();
