@@ -260,7 +260,7 @@
       for (var i = 0; i < Math.min(mo.t.length, tight.t.length); i++) {
         dev = Math.max(dev, Math.abs(mo.q1[i] - tight.q1[i]), Math.abs(mo.q2[i] - tight.q2[i]));
       }
-      out.textContent = "tolerance check: at rtol " + RTOL / 100 + " the angles differ by at most " + fmt(dev, 2) +
+      out.textContent = "tolerance check: at rtol " + (RTOL / 100).toExponential(0) + " the angles differ by at most " + fmt(dev, 2) +
         " rad. " + (dev > data.chaos_threshold ?
         "This setting is sensitive (chaotic or close to it): the motion shown is still computed to the tolerance, " +
         "but its details after a while depend on that tolerance; its energies, equilibria and character do not." :
@@ -326,10 +326,15 @@
         total: Array.from(en.total), drift: Array.from(en.drift)};
     },
     seek: seek,
+    viewer: viewer,  // meshcat's
     play: function () { playing = true; lastFrame = null; },
     pause: function () { playing = false; },
     drawn: function () { return new Promise(function (ok) { requestAnimationFrame(function () { requestAnimationFrame(function () { ok(time); }); }); }); }
   };
+  window.addEventListener("hashchange", function () {  // a shared link pasted into this tab
+    var s = location.hash.length > 1 && location.hash !== "#" + encode(state) ? decode(location.hash) : null;
+    if (s) apply(s);
+  });
   var fromUrl = location.hash.length > 1 ? decode(location.hash) : null;
   apply(fromUrl || copy(state));
   requestAnimationFrame(frame);
