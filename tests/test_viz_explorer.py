@@ -194,7 +194,7 @@ def test_a_slider_recomputes_and_the_fragment_shares_the_setting(browser, paper_
     moved = browser.evaluate("(() => { const s = document.getElementById('slider-0'); s.value = 35;"
                              " s.dispatchEvent(new Event('input')); return parseFloat(s.value); })()")
     state = browser.evaluate("window.twolinkExplorer.state()")
-    assert state["k"][0] == moved == pytest.approx(35.0, abs=0.1)  # on the slider's step
+    assert state["k"][0] == moved == pytest.approx(35.0)  # on the slider's round step
     assert f"k={moved:g}," in browser.evaluate("location.hash")
     assert browser.evaluate("window.twolinkExplorer.energies().total[0]") != before  # the spring energy moved
     assert float(browser.evaluate("document.getElementById('num-0').value")) == moved
@@ -215,9 +215,9 @@ def test_the_tolerance_check_tells_a_chaotic_setting(browser, paper_page):
         browser.evaluate(f"window.twolinkExplorer.set({json.dumps(setting)})")
         verdicts.append(browser.wait_for("(() => { const e = document.getElementById('tolerance');"
                                          " return !e.textContent.includes('running')"
-                                         " && e.className + ':' + e.textContent; })()"))
-    assert verdicts[0].startswith("sensitive:") and "depend on that tolerance" in verdicts[0]
-    assert verdicts[1].startswith(":") and "does not depend" in verdicts[1]
+                                         " && e.classList.contains('sensitive') + ':' + e.textContent; })()"))
+    assert verdicts[0].startswith("true:") and "depend on that tolerance" in verdicts[0]
+    assert verdicts[1].startswith("false:") and "does not depend" in verdicts[1]
 
 
 @needs_chromium

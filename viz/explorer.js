@@ -81,7 +81,7 @@
     label.textContent = spec[2] + " [" + spec[3] + "]";
     label.htmlFor = "num-" + i;
     var slider = document.createElement("input");
-    slider.type = "range"; slider.min = range[0]; slider.max = range[1]; slider.step = (range[1] - range[0]) / 1000;
+    slider.type = "range"; slider.min = range[0]; slider.max = range[1]; slider.step = Math.pow(10, Math.floor(Math.log10((range[1] - range[0]) / 500)));  // a round step
     slider.id = "slider-" + i; slider.setAttribute("aria-label", spec[2]);
     var num = document.createElement("input");
     num.type = "number"; num.step = "any"; num.id = "num-" + i;
@@ -265,7 +265,7 @@
         "This setting is sensitive (chaotic or close to it): the motion shown is still computed to the tolerance, " +
         "but its details after a while depend on that tolerance; its energies, equilibria and character do not." :
         "The motion shown does not depend on the tolerance at this scale.");
-      out.className = dev > data.chaos_threshold ? "sensitive" : "";
+      out.classList.toggle("sensitive", dev > data.chaos_threshold);
     }, 30);
   }
   function apply(s) {
