@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from ..checks import json_compatible
 from ._analysis import add_common, arm_header, load, report_warnings, vector, write_json
-from ._common import run_output
+from ._common import parse_vector, run_output
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -20,9 +21,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "q0 = pi/2, 0), the ones design-springs recommends for the task's quintic reference, the arm's own "
             "('arm'), and with --codesign the result of alternating motion and spring optimisation. Prints the "
             "comparison (effort = integral of |tau|^2 dt, RMS and peak torque, motor energy, goal error, solver "
-            "iterations and time) and saves the least-effort motion, replayed open loop by the integrator, for "
-            "'twolink view'. Needs the optional extra: pip install 'twolink-pin[optimal]'."
+            "iterations and time), each replayed on the arm by the accurate integrator with the solver's own "
+            "feedback gains (u = u_k - K_k (x - x_k) at each knot) and open loop, and saves the least-effort "
+            "solved motion's feedback replay, its knots and gains, for 'twolink view'. A solve is 'solved' when "
+            "FDDP converged and both its final state and its feedback replay end within --goal-tolerance of "
+            "the goal. Needs the optional extra: pip install 'twolink-pin[optimal]'."
         ),
+        epilog=("exit status: 0 when every solve is solved; 1 when one is not (still printed and saved: the last "
+                "line names it and says why: not converged, or missed the goal by how much) or on bad input "
+                "(the error is the last line); 2 for a usage error."),
     )
     add_common(parser)
     parser.add_argument("--task", required=True, metavar="TASK",
@@ -35,13 +42,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
     parser.add_argument("--torque-limit", default=None, metavar="TAU[,TAU...]",
                         help="per-joint torque limit [N m] (BoxFDDP)")
+    parser.add_argument("--goal-tolerance", default=None, metavar="RAD[,RAD_PER_S]",
+                        help="the largest joint error, angle [rad] and velocity [rad/s], a solve may end with and be "
+                             "solved (default 2e-3,1e-2; one number for both)")
     parser.add_argument("--out", required=True, metavar="FILE", help="the least-effort motion, .npz or .csv")
     parser.set_defaults(handler=run)
 
 
 @report_warnings
 def run(args: argparse.Namespace) -> int:
-    """Solve, print the comparison, save the best motion; exit status 1 if a solve did not converge."""
+    """Solve, print the comparison, save the best motion; exit status 1 (the last line says why) if one is not solved."""
     import sys
 
     from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
@@ -52,13 +62,16 @@ def run(args: argparse.Namespace) -> int:
     task = parse_task(args.task, arm.nv)
     choices = [c.strip() for c in args.springs.split(",") if c.strip()]
     limit = None if args.torque_limit is None else vector(args.torque_limit, "--torque-limit", arm.nv)
+    tolerance = None if args.goal_tolerance is None else parse_vector(args.goal_tolerance, "--goal-tolerance")
     comparison = compare_springs(arm, task, choices=choices, codesign=args.codesign, torque_limit=limit,
-                                 knots=args.knots, max_iterations=args.max_iterations,
+                                 knots=args.knots, max_iterations=args.max_iterations, goal_tolerance=tolerance,
                                  progress=lambda message: print(message, file=sys.stderr))
     lines = arm_header(arm)
     first = comparison.rows[0].result
+    tol = first.tolerance
     lines += [f"task     {task.description}; {first.u.shape[0]} RK4 knots of {first.dt:g} s; "
-              + ("FDDP" if limit is None else f"BoxFDDP, torque limit {limit.tolist()} N m"), "",
+              + ("FDDP" if limit is None else f"BoxFDDP, torque limit {limit.tolist()} N m")
+              + f"; goal tolerance {tol[0]:g} rad, {tol[1]:g} rad/s", "",
               comparison.table(), ""]
     labels = [r.label for r in comparison.rows]
     references = [x for x in ("none", "paper") if x in labels] or labels[:1]
@@ -71,16 +84,29 @@ def run(args: argparse.Namespace) -> int:
         lines += ["", f"co-design ({comparison.co_design.stopped})", comparison.co_design.table()]
     lines.append(f"\nsolved in {comparison.seconds:.2f} s in all")
     print("\n".join(lines))
-    best = min(comparison.rows, key=lambda r: r.result.effort)
+    solved = [r for r in comparison.rows if r.status == "solved"]
+    best = min(solved or comparison.rows, key=lambda r: r.result.effort)
     sprung = arm.replace(springs=list(best.springs))
     trajectory = replay(sprung, best.result)
-    meta = dataclasses.replace(trajectory.metadata, extra={**trajectory.metadata.extra, "optimal": best.to_dict()})
+    m = best.result
+    saved = {**best.to_dict(), "knot_times": m.t, "knot_states": m.x, "knot_torques": m.u, "gains": m.gains,
+             "feedback_law": "u = knot_torques[k] - gains[k] @ (x - knot_states[k]) held over [t_k, t_k+1), "
+                             "x = (q, v) at t_k"}
+    meta = dataclasses.replace(trajectory.metadata,
+                               extra={**trajectory.metadata.extra, "optimal": json_compatible(saved)})
     dataclasses.replace(trajectory, metadata=meta).save(out)
-    print(f"saved {out}: the '{best.label}' motion replayed open loop (replay it with: twolink view {out})")
+    print(f"saved {out}: the '{best.label}' motion ({best.status}) replayed with the solver's feedback gains "
+          f"(replay it with: twolink view {out})")
     if args.plot:
         comparison_figure([comparison], args.plot)
         print(f"wrote {args.plot}")
     if args.json:
         write_json(args.json, {"source": arm.source, **comparison.to_dict()})
         print(f"wrote {args.json}")
-    return 0 if all(r.result.converged for r in comparison.rows) else 1
+    failed = [r for r in comparison.rows if r.status != "solved"]
+    if failed:
+        sys.stdout.flush()
+        print("twolink optimal: not solved: " + "; ".join(f"'{r.label}' {r.status}: {r.reason}" for r in failed),
+              file=sys.stderr)
+        return 1
+    return 0

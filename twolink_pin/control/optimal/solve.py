@@ -15,13 +15,26 @@ included (:class:`~.model.SpringArmActionModel` in Crocoddyl's
 stiff terminal penalty (``w_T``), so the result reports how far the end is from it.
 
 The effort reported is :math:`\int_0^T \lVert\tau\rVert^2 dt = h \sum_k \lVert u_k\rVert^2`
-[N^2 m^2 s]; the motor energy (positive and absolute work [J]) comes from the open-loop
-replay by :func:`twolink_pin.simulate` (:func:`replay`).
+[N^2 m^2 s]; the motor energy (positive and absolute work [J]) comes from the replay by
+:func:`twolink_pin.simulate` (:func:`replay`).
+
+**Feedback.**  The solution carries the solver's own Riccati gains :math:`K_k` (Crocoddyl's
+``solver.K``, the gains of the linear-quadratic problem of the final iterate), and the
+replay plays, at each knot, :math:`u = u_k - K_k (x - x_k)` on the measured state :math:`x`
+(Crocoddyl's difference ``state.diff(x_k, x) = x - x_k``), held over the step.  Played open
+loop instead, the torques :math:`u_k` drift away by the transcription's RK4 error and the
+arm's sensitivity (unstable upright, say); with the gains the arm ends at the goal to the
+tolerance :data:`GOAL_TOLERANCE`.
+
+**Status.**  ``"solved"`` when FDDP met its stopping criterion *and* the solution's final
+state is within the goal tolerance (angles and velocities apart); else ``"missed the goal"``
+(a torque limit too weak, a move too short) or ``"not converged"``, with the reason.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +45,7 @@ from ...analysis.motions import Motion
 from ...analysis.torques import positive_part_integral
 from ...arm import Arm
 from ...checks import FloatArray, integer, json_compatible, positive
+from ...energy import Energy
 from ...errors import StateError
 from ...simulation import simulate
 from ...trajectory import Trajectory
@@ -44,6 +58,53 @@ TERMINAL_WEIGHT = 1e6
 MAX_ITERATIONS = 200
 #: The most knots one problem may have (each holds Crocoddyl's data of a node: ~1 KB for two joints).
 MAX_KNOTS = 100_000
+#: Default goal tolerance (angles [rad], velocities [rad/s]): the largest joint error a
+#: result may end with and be "solved".
+GOAL_TOLERANCE = (2e-3, 1e-2)
+#: The shortest knot step [s] a problem may have: a move in less needs torques beyond
+#: ~|dq| / h^2 = 1e24 N m, and RK4 steps that move the angles by less than their rounding.
+MIN_STEP = 1e-12
+STATUSES = ("solved", "missed the goal", "not converged")
+
+
+def goal_tolerance_of(tolerance: ArrayLike | None) -> tuple[float, float]:
+    """``(angles [rad], velocities [rad/s])`` from one number (both), a pair, or ``None`` (the default)."""
+    if tolerance is None:
+        return GOAL_TOLERANCE
+    values = np.atleast_1d(np.asarray(tolerance, dtype=float))
+    if values.size == 1:
+        values = np.repeat(values, 2)
+    if values.shape != (2,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise StateError(f"goal tolerance must be one or two numbers > 0 (rad, rad/s), got {np.ravel(tolerance)}",
+                         name="goal_tolerance", value=np.ravel(tolerance).tolist())
+    return float(values[0]), float(values[1])
+
+
+@dataclass(frozen=True)
+class GoalError:
+    """How far a final state ``(q, v)`` is from the task's goal: the largest joint errors.
+
+    Attributes:
+        angle: ``max_i |q_i - q_goal_i|`` [rad].
+        velocity: ``max_i |v_i - v_goal_i|`` [rad/s].
+    """
+
+    angle: float
+    velocity: float
+
+    @classmethod
+    def of(cls, x: FloatArray, x_goal: FloatArray) -> GoalError:
+        """The errors of the final state ``x`` ``(2 nv,)``."""
+        nv = x_goal.shape[0] // 2
+        dx = np.abs(np.asarray(x, dtype=float) - x_goal)
+        return cls(float(np.max(dx[:nv])), float(np.max(dx[nv:])))
+
+    def within(self, tolerance: tuple[float, float]) -> bool:
+        """Both errors within ``(rad, rad/s)`` (False for NaN)."""
+        return bool(self.angle <= tolerance[0] and self.velocity <= tolerance[1])
+
+    def __str__(self) -> str:
+        return f"{self.angle:.2g} rad, {self.velocity:.2g} rad/s"
 
 
 @dataclass(frozen=True)
@@ -62,6 +123,9 @@ class OptimalMotion:
         solve_seconds: Wall time of the solve [s].
         cost: The solver's final cost.
         torque_limit: Limits [N m] or ``None``.
+        gains: The solver's feedback gains ``K_k`` ``(N, nv, 2 nv)`` [N m/rad, N m s/rad]:
+            ``u = u_k - K_k (x - x_k)``.
+        tolerance: The goal tolerance ``(rad, rad/s)`` the status is judged by.
     """
 
     task: Task
@@ -75,6 +139,8 @@ class OptimalMotion:
     solve_seconds: float
     cost: float
     torque_limit: FloatArray | None = None
+    gains: FloatArray | None = None
+    tolerance: tuple[float, float] = GOAL_TOLERANCE
     extra: dict = field(default_factory=dict)
 
     @property
@@ -102,6 +168,35 @@ class OptimalMotion:
         """``|x_N - x_goal|`` [rad, rad/s alike]."""
         return float(np.linalg.norm(self.x[-1] - self.task.x_goal))
 
+    @property
+    def end_error(self) -> GoalError:
+        """The solution's final knot against the goal, per kind (rad, rad/s)."""
+        return GoalError.of(self.x[-1], self.task.x_goal)
+
+    @property
+    def status(self) -> str:
+        """One of :data:`STATUSES`: ``"solved"`` only when converged with the end within :attr:`tolerance`."""
+        if not self.end_error.within(self.tolerance):
+            return "missed the goal"
+        return "solved" if self.converged else "not converged"
+
+    @property
+    def reason(self) -> str:
+        """Why the status is what it is, in words."""
+        tol = f"tolerance {self.tolerance[0]:g} rad, {self.tolerance[1]:g} rad/s"
+        end = f"its final state is {self.end_error} from the goal ({tol})"
+        if self.converged:
+            return f"converged in {self.iterations} iterations; {end}"
+        return f"FDDP did not meet its stopping criterion in {self.iterations} iterations; {end}"
+
+    def feedback(self, k: int, x: FloatArray) -> FloatArray:
+        """The torque [N m] of knot ``k`` at the measured state ``x``: ``u_k - K_k (x - x_k)``,
+        clipped to the torque limit (``u_k`` alone when the result has no gains)."""
+        u = self.u[k]
+        if self.gains is not None:
+            u = u - self.gains[k] @ (np.asarray(x, dtype=float) - self.x[k])
+        return u if self.torque_limit is None else np.clip(u, -self.torque_limit, self.torque_limit)
+
     def torque(self, t: float, q: FloatArray | None = None, v: FloatArray | None = None) -> FloatArray:
         """The zero-order-hold torque [N m] at time ``t`` [s]: ``u_k`` on ``[t_k, t_k+1)`` (a ``simulate`` torque)."""
         k = int(np.searchsorted(self.t, t, side="right")) - 1
@@ -124,7 +219,9 @@ class OptimalMotion:
         return json_compatible({
             "task": self.task.description, "knots": self.u.shape[0], "dt": self.dt, "effort": self.effort,
             "rms_torque": self.rms_torque, "peak_torque": self.peak_torque, "goal_error": self.goal_error,
-            "iterations": self.iterations, "converged": self.converged, "solve_seconds": self.solve_seconds,
+            "iterations": self.iterations, "converged": self.converged, "status": self.status,
+            "reason": self.reason, "goal_tolerance": self.tolerance, "solve_seconds": self.solve_seconds,
+            "end_angle_error": self.end_error.angle, "end_velocity_error": self.end_error.velocity,
             "stiffness": self.stiffness, "rest_angles": self.rest_angles, "cost": self.cost,
             "torque_limit": self.torque_limit,
         })
@@ -145,7 +242,8 @@ def _problem(arm: Arm, task: Task, knots: int, control_weight: float, terminal_w
 
 def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limit: ArrayLike | None = None,
                   max_iterations: int = MAX_ITERATIONS, terminal_weight: float = TERMINAL_WEIGHT,
-                  initial_torques: ArrayLike | None = None) -> OptimalMotion:
+                  initial_torques: ArrayLike | None = None,
+                  goal_tolerance: ArrayLike | None = None) -> OptimalMotion:
     """The minimum-effort motion of ``arm`` (its springs and damping in the model) for ``task``.
 
     Args:
@@ -156,10 +254,13 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         max_iterations: FDDP's iteration cap.
         terminal_weight: ``w_T`` of the goal penalty.
         initial_torques: Warm start ``(N, nv)`` [N m] (default: zero torque).
+        goal_tolerance: ``(rad, rad/s)`` or one number for both (default :data:`GOAL_TOLERANCE`):
+            how near the goal the end must be for the status ``"solved"``.
 
     Raises:
         DependencyError: Crocoddyl is not installed.
-        StateError: the task's joints are not the arm's; bad knots or warm start.
+        StateError: the task's joints are not the arm's; bad knots, warm start or
+            tolerance; a knot step below :data:`MIN_STEP`.
         ParameterError: a torque limit that cannot hold the goal pose.
     """
     from .model import crocoddyl
@@ -171,6 +272,11 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if n > MAX_KNOTS:
         raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
                          f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
+    if task.duration / n < MIN_STEP:
+        raise StateError(f"a {task.duration:g} s task over {n} knots has steps of {task.duration / n:.3g} s, shorter "
+                         f"than the {MIN_STEP:g} s a problem may have (no motor moves an arm that fast)",
+                         name="duration", value=task.duration)
+    tolerance = goal_tolerance_of(goal_tolerance)
     limit = torque_limits(torque_limit, arm.joint_names)
     q_goal = task.x_goal[: arm.nv]
     check_holdable(limit, arm.gravity_torque(q_goal) - arm.spring_torque(q_goal), arm.joint_names,
@@ -191,11 +297,12 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     converged = bool(solver.solve(xs0, us0, integer(max_iterations, "max_iterations", minimum=1), True))
     seconds = time.perf_counter() - start
     x, u = np.array(solver.xs), np.array(solver.us)
+    gains = np.array(solver.K).reshape(n, arm.nv, 2 * arm.nv)  # Crocoddyl: u = u_k - K_k diff(x_k, x)
     accelerations = np.array([arm.forward_dynamics(x[k, : arm.nv], x[k, arm.nv :], u[k]) for k in range(n)])
     return OptimalMotion(task=task, t=np.linspace(0.0, task.duration, n + 1), x=x, u=u,
                          stiffness=arm.stiffness.copy(), rest_angles=arm.rest_angles.copy(),
                          iterations=int(solver.iter), converged=converged, solve_seconds=seconds,
-                         cost=float(solver.cost), torque_limit=limit,
+                         cost=float(solver.cost), torque_limit=limit, gains=gains, tolerance=tolerance,
                          extra={"accelerations": accelerations})
 
 
@@ -211,20 +318,58 @@ def rollout(arm: Arm, result: OptimalMotion, substeps: int = 1) -> FloatArray:
     return xs[::substeps]
 
 
-def replay(arm: Arm, result: OptimalMotion, *, samples_per_step: int = 4, rtol: float = 1e-10,
-           atol: float = 1e-12) -> Trajectory:
-    """The solved torques played open loop by :func:`twolink_pin.simulate` (zero-order hold) from the task's start.
+def replay(arm: Arm, result: OptimalMotion, *, feedback: bool = True, samples_per_step: int = 4,
+           rtol: float = 1e-10, atol: float = 1e-12) -> Trajectory:
+    """The solved motion played on ``arm`` by :func:`twolink_pin.simulate` from the task's start.
 
-    Its final state agrees with the solution's to the RK4 error of the solver's step
-    (the adaptive integrator is far more accurate); its ``tau``, ``input_work`` and
-    energies make the run a normal trajectory (``twolink view`` replays it).
+    Each step ``[t_k, t_k+1]`` is integrated on its own (the integrator restarted at every
+    knot, where the held torque jumps) under the torque fixed at the knot: with ``feedback``
+    (default) :meth:`OptimalMotion.feedback` of the state reached there, the solver's
+    Riccati gains closing the loop; without, ``u_k`` open loop.  Open loop, the final state
+    agrees with the solution's to the RK4 error of the solver's step (the adaptive
+    integrator is far more accurate).  Its ``tau``, ``input_work`` and energies make the run
+    a normal trajectory (``twolink view`` replays it).
     """
     nv = arm.nv
     n = result.u.shape[0]
     k = integer(samples_per_step, "samples_per_step", minimum=1)
-    t_eval = np.linspace(0.0, result.task.duration, n * k + 1)
-    return simulate(arm, result.task.x_start[:nv], result.task.x_start[nv:], result.task.duration, t_eval=t_eval,
-                    torque=result.torque, rtol=rtol, atol=atol, max_step=result.dt)
+    h = result.dt
+    local = np.linspace(0.0, h, k + 1)
+    q, v = result.task.x_start[:nv].copy(), result.task.x_start[nv:].copy()
+    pieces: list[Trajectory] = []
+    for i in range(n):
+        tau = result.feedback(i, np.concatenate([q, v])) if feedback else result.u[i].copy()
+        piece = simulate(arm, q, v, h, t_eval=local, torque=lambda t, qq, vv, tau=tau: tau, rtol=rtol, atol=atol)
+        pieces.append(piece)
+        if not piece.success:
+            break
+        q, v = piece.q[-1].copy(), piece.v[-1].copy()
+    return _stitched(pieces, result.t[: len(pieces)], feedback)
+
+
+def _stitched(pieces: Sequence[Trajectory], starts: FloatArray, feedback: bool) -> Trajectory:
+    """One trajectory from runs of one step each, started at ``starts`` [s]: each piece's
+    samples but its last (the next piece's first, under the next torque), the ledger summed."""
+    last = len(pieces) - 1
+    keep = [p.t.size - (0 if i == last else 1) for i, p in enumerate(pieces)]
+    offsets = np.cumsum([0.0] + [p.dissipated[-1] for p in pieces[:-1]]), \
+        np.cumsum([0.0] + [p.input_work[-1] for p in pieces[:-1]])
+
+    def join(name: str) -> FloatArray:
+        return np.concatenate([getattr(p, name)[:m] for p, m in zip(pieces, keep)])
+
+    energy = Energy(*(np.concatenate([e[:m] for e, m in zip(parts, keep)])
+                      for parts in zip(*(p.energy for p in pieces))))
+    end = pieces[-1]
+    how = "closed loop (the solver's feedback gains at each knot)" if feedback else "open loop"
+    message = (f"{len(pieces)} steps played {how}, each integrated on its own" if end.success else
+               f"step {last} (t = {starts[-1]:.6g} s): {end.message}")
+    return Trajectory(
+        t=np.concatenate([s + p.t[:m] for s, p, m in zip(starts, pieces, keep)]), q=join("q"), v=join("v"),
+        a=join("a"), tau=join("tau"), energy=energy,
+        dissipated=np.concatenate([o + p.dissipated[:m] for o, p, m in zip(offsets[0], pieces, keep)]),
+        input_work=np.concatenate([o + p.input_work[:m] for o, p, m in zip(offsets[1], pieces, keep)]),
+        success=end.success, message=message, nfev=sum(p.nfev for p in pieces), metadata=end.metadata)
 
 
 def motor_energy(trajectory: Trajectory) -> tuple[float, float]:

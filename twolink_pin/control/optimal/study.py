@@ -34,11 +34,12 @@ from ...analysis.motions import quintic
 from ...analysis.plots import save_figure
 from ...analysis.spring_design import design_springs
 from ...arm import Arm
-from ...checks import integer, json_compatible, positive
+from ...checks import FloatArray, integer, json_compatible, positive
 from ...errors import ParameterError
 from ...parameters import Spring
 from ...shipped import PAPER_SPRINGS
-from .solve import OptimalMotion, motor_energy, replay, solve_optimal
+from ...trajectory import Trajectory
+from .solve import GoalError, OptimalMotion, motor_energy, replay, solve_optimal
 from .tasks import Task
 
 SPRING_CHOICES = ("none", "paper", "designed")
@@ -83,9 +84,11 @@ class Row:
         label: The spring set's name.
         springs: The springs.
         result: The :class:`OptimalMotion`.
-        positive_work: Motor energy ``sum_i int max(tau_i v_i, 0) dt`` of the replay [J].
+        positive_work: Motor energy ``sum_i int max(tau_i v_i, 0) dt`` of the feedback replay [J].
         absolute_work: ``sum_i int |tau_i v_i| dt`` [J].
         replay_error: ``|x(T)|`` of the open-loop replay minus the solution's final state.
+        open_loop: The open-loop replay's final state against the goal.
+        closed_loop: The feedback replay's (the solver's gains closing the loop) against the goal.
     """
 
     label: str
@@ -94,21 +97,51 @@ class Row:
     positive_work: float
     absolute_work: float
     replay_error: float
+    open_loop: GoalError
+    closed_loop: GoalError
+
+    @property
+    def status(self) -> str:
+        """The result's status, and ``"missed the goal"`` when its feedback replay on the arm ends outside the tolerance."""
+        if self.result.status == "solved" and not self.closed_loop.within(self.result.tolerance):
+            return "missed the goal"
+        return self.result.status
+
+    @property
+    def reason(self) -> str:
+        """The status in words: the solver's, then the replay's end."""
+        return (f"{self.result.reason}; replayed on the arm with the solver's feedback it ends {self.closed_loop} "
+                f"from the goal (open loop {self.open_loop})")
 
     def to_dict(self) -> dict:
         """JSON-ready numbers."""
-        return json_compatible({"label": self.label, **self.result.summary(), "positive_work": self.positive_work,
-                                "absolute_work": self.absolute_work, "replay_error": self.replay_error})
+        return json_compatible({"label": self.label, **self.result.summary(), "status": self.status,
+                                "reason": self.reason, "positive_work": self.positive_work,
+                                "absolute_work": self.absolute_work, "replay_error": self.replay_error,
+                                "open_loop_angle_error": self.open_loop.angle,
+                                "open_loop_velocity_error": self.open_loop.velocity,
+                                "feedback_angle_error": self.closed_loop.angle,
+                                "feedback_velocity_error": self.closed_loop.velocity})
+
+
+def _end(run: Trajectory) -> FloatArray:
+    return np.concatenate([run.q[-1], run.v[-1]])
+
+
+def played(label: str, springs: Sequence[Spring], sprung: Arm, result: OptimalMotion) -> Row:
+    """The :class:`Row` of ``result`` on ``sprung`` (the arm with ``springs``): replayed with feedback and open loop."""
+    closed = replay(sprung, result)
+    opened = replay(sprung, result, feedback=False)
+    pos, absolute = motor_energy(closed)
+    goal = result.task.x_goal
+    return Row(label, tuple(springs), result, pos, absolute, float(np.linalg.norm(_end(opened) - result.x[-1])),
+               GoalError.of(_end(opened), goal), GoalError.of(_end(closed), goal))
 
 
 def evaluate(arm: Arm, task: Task, label: str, springs: Sequence[Spring], **solve_options: Any) -> Row:
-    """Solve ``task`` on ``arm`` with ``springs``, replay it open loop, and make the :class:`Row`."""
+    """Solve ``task`` on ``arm`` with ``springs``, replay it, and make the :class:`Row`."""
     sprung = arm.replace(springs=list(springs))
-    result = solve_optimal(sprung, task, **solve_options)
-    run = replay(sprung, result)
-    pos, absolute = motor_energy(run)
-    end = np.concatenate([run.q[-1], run.v[-1]])
-    return Row(label, tuple(springs), result, pos, absolute, float(np.linalg.norm(end - result.x[-1])))
+    return played(label, springs, sprung, solve_optimal(sprung, task, **solve_options))
 
 
 @dataclass(frozen=True)
@@ -193,11 +226,7 @@ def co_design(arm: Arm, task: Task, *, max_rounds: int = 20, tolerance: float = 
             break
         current = candidate
     best = min(rounds, key=lambda r: r.effort)
-    sprung = arm.replace(springs=list(best.springs))
-    run = replay(sprung, best_result)
-    pos, absolute = motor_energy(run)
-    end = np.concatenate([run.q[-1], run.v[-1]])
-    row = Row("co-designed", best.springs, best_result, pos, absolute, float(np.linalg.norm(end - best_result.x[-1])))
+    row = played("co-designed", best.springs, arm.replace(springs=list(best.springs)), best_result)
     return CoDesign(tuple(rounds), best, row, stopped)
 
 
@@ -230,17 +259,17 @@ class Comparison:
         return 1.0 - self.row(label).result.effort / self.row(reference).result.effort
 
     def table(self) -> str:
-        """The comparison as a Markdown table."""
+        """The comparison as a Markdown table (end errors: the largest joint's, angle [rad] / velocity [rad/s])."""
         lines = ["| springs | k [N m/rad] @ q0 [rad], per joint | effort [N^2 m^2 s] | RMS torque [N m] | "
-                 "peak torque [N m] | motor energy (+work) [J] | abs. work [J] | goal error | iterations | "
-                 "solve time [s] |",
-                 "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+                 "peak torque [N m] | motor energy (+work) [J] | abs. work [J] | end error [rad / rad/s]: solver | "
+                 "open-loop replay | feedback replay | iterations | status | solve time [s] |",
+                 "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |"]
         for r in self.rows:
             m = r.result
             springs = "; ".join(f"{s.stiffness:.3g} @ {s.rest_angle:.3g}" for s in r.springs)
+            ends = " | ".join(f"{e.angle:.1e} / {e.velocity:.1e}" for e in (m.end_error, r.open_loop, r.closed_loop))
             lines.append(f"| {r.label} | {springs} | {m.effort:.4g} | {m.rms_torque:.4g} | {m.peak_torque:.4g} | "
-                         f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {m.goal_error:.1e} | "
-                         f"{m.iterations}{'' if m.converged else ' (not converged)'} | "
+                         f"{r.positive_work:.4g} | {r.absolute_work:.4g} | {ends} | {m.iterations} | {r.status} | "
                          f"{m.solve_seconds:.3f} |")
         return "\n".join(lines)
 
@@ -255,11 +284,14 @@ class Comparison:
 
 def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHOICES, codesign: bool = True,
                     torque_limit: ArrayLike | None = None, knots: int | None = None, max_iterations: int = 200,
+                    goal_tolerance: ArrayLike | None = None,
                     progress: Callable[[str], None] | None = None) -> Comparison:
-    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping."""
+    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping
+    (``goal_tolerance``: see :func:`solve_optimal`)."""
     tell = progress or (lambda message: None)
     start = time.perf_counter()
-    options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations}
+    options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations,
+                               "goal_tolerance": goal_tolerance}
     rows = []
     for choice in choices:
         tell(f"{task.name}: solving with springs '{choice}'")
