@@ -103,3 +103,22 @@ def test_two_sigma_intervals_of_parameters_and_rest_angles_cover_the_truth(free_
                                       np.abs(rest[:, 0] - [s.rest_angle for s in SPRINGS]) <= 2 * rest[:, 1]]))
     share = float(np.mean(inside))
     assert 0.91 <= share <= 0.99, share
+
+
+def test_standard_errors_hold_with_angle_and_torque_noise_together_in_both_modes():
+    # Independent truth: the arm that made the log. A driven excitation log with angle noise 1e-4 rad
+    # and torque noise 0.05 N m at once; the torque noise's variance used to be the residual's minus
+    # what the angle noise explains, clipped at zero (k1 inside 2 SE in 62 % of seeds, SE(k1) varying
+    # tenfold). 40 seeds per mode: at p = 0.9545 the share of one parameter inside is binomial with sd
+    # 3.3 %, so >= 0.9 fails standard errors 25 % too small; the SE of k1 must not vary between seeds
+    # of the same noise by more than its own sampling (a few %), and must match the spread of the estimates.
+    from twolink_pin.identify.coverage import coverage, driven_log, truth_arm
+
+    arm = truth_arm()
+    log = driven_log(arm, duration=4.0, samples=801)
+    for mode in ("source", "identify"):
+        c = coverage(arm, log, mode, 1e-4, 0.05, seeds=SEEDS)
+        assert c.share_k1 >= 0.9 and 0.9 <= c.share <= 0.995, (mode, c.share_k1, c.share)
+        assert 0.6 <= c.rms_z <= 1.2, (mode, c.rms_z)
+        assert c.se_k1.max() < 1.3 * c.se_k1.min(), (mode, c.se_k1.min(), c.se_k1.max())
+        assert 0.7 <= np.std(c.k1, ddof=1) / np.mean(c.se_k1) <= 1.3, mode  # SE = the empirical spread

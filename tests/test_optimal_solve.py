@@ -26,7 +26,7 @@ def swing(croc):
 
 
 def test_the_swing_up_reaches_upright_at_rest(swing):
-    assert swing.converged
+    assert swing.converged and swing.status == "solved"
     assert swing.goal_error < 1e-3
     np.testing.assert_allclose(swing.x[0], [-math.pi / 2, 0, 0, 0])
 
@@ -34,7 +34,7 @@ def test_the_swing_up_reaches_upright_at_rest(swing):
 def test_the_solution_replayed_open_loop_by_simulate_reaches_its_final_state(swing):
     from twolink_pin.control.optimal import replay, rollout
 
-    run = replay(ARM, swing)
+    run = replay(ARM, swing, feedback=False)
     end = np.concatenate([run.q[-1], run.v[-1]])
     # Crocoddyl integrates with RK4 at the knots' step; halving the step estimates that error (Richardson)
     rk4_error = np.linalg.norm(rollout(ARM, swing, substeps=2)[-1] - swing.x[-1]) * 16.0 / 15.0
@@ -44,6 +44,93 @@ def test_the_solution_replayed_open_loop_by_simulate_reaches_its_final_state(swi
     np.testing.assert_allclose(run.tau[0], swing.u[0])
     # the replay's ledger: work done by the motors = change of energy (no damping)
     assert run.input_work[-1] == pytest.approx(float(run.energy.total[-1] - run.energy.total[0]), rel=1e-6)
+
+
+@pytest.mark.parametrize("knots", [500, 1000])
+def test_the_replay_restarts_at_each_torque_step_and_ends_at_the_exact_motion(croc, knots):
+    # Independent truth: the solver's own RK4 rolled out at h and h/2; Richardson's
+    # extrapolation x_h - (x_h - x_h/2) 16/15 is the exact end to O(h^5). Integrating across the
+    # torque's jumps instead (one run with max_step = h) ends 10^4 RK4 errors away at 500 knots.
+    from twolink_pin.control.optimal import replay, rollout, solve_optimal
+
+    result = solve_optimal(ARM, move([0.0, 0.0], [1.2, -0.6], 1.0), knots=knots, max_iterations=3)
+    x_h, x_half = rollout(ARM, result)[-1], rollout(ARM, result, substeps=2)[-1]
+    rk4_error = (x_h - x_half) * 16.0 / 15.0
+    run = replay(ARM, result, feedback=False, samples_per_step=1)
+    end = np.concatenate([run.q[-1], run.v[-1]])
+    assert np.linalg.norm(end - (x_h - rk4_error)) < 0.05 * np.linalg.norm(rk4_error)
+    np.testing.assert_array_equal(run.t, result.t)
+    np.testing.assert_array_equal(run.tau, np.vstack([result.u, result.u[-1:]]))  # u_k from t_k on
+
+
+def _riccati_gains(arm, result):  # noqa: ANN001, ANN202
+    """The time-varying LQR gains of the problem linearised by central finite differences of one
+    RK4 step of Arm.forward_dynamics: cost h/2 |u|^2 per step and w_T/2 |x_N - goal|^2 at the end
+    (the Gauss-Newton Riccati recursion Crocoddyl's FDDP runs), gains u = u_k - K_k (x - x_k)."""
+    from twolink_pin.control.optimal.solve import TERMINAL_WEIGHT
+
+    nv, h = arm.nv, result.dt
+
+    def f(x, u):  # noqa: ANN001, ANN202
+        return np.concatenate([x[nv:], arm.forward_dynamics(x[:nv], x[nv:], u)])
+
+    def step(x, u):  # noqa: ANN001, ANN202
+        k1 = f(x, u)
+        k2 = f(x + h / 2 * k1, u)
+        k3 = f(x + h / 2 * k2, u)
+        return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + f(x + h * k3, u))
+
+    eps = 1e-6
+    value = TERMINAL_WEIGHT * np.eye(2 * nv)
+    gains = []
+    for k in reversed(range(result.u.shape[0])):
+        x, u = result.x[k], result.u[k]
+        a = np.column_stack([(step(x + e, u) - step(x - e, u)) / (2 * eps) for e in eps * np.eye(2 * nv)])
+        b = np.column_stack([(step(x, u + e) - step(x, u - e)) / (2 * eps) for e in eps * np.eye(nv)])
+        quu = h * np.eye(nv) + b.T @ value @ b
+        gain = np.linalg.solve(quu, b.T @ value @ a)
+        value = a.T @ value @ a - gain.T @ quu @ gain
+        gains.append(gain)
+    return np.array(gains[::-1])
+
+
+def test_the_saved_gains_are_the_riccati_gains_of_the_finite_difference_linearisation(swing):
+    assert swing.gains.shape == (80, 2, 4)
+    np.testing.assert_allclose(swing.gains, _riccati_gains(ARM, swing), rtol=1e-4,
+                               atol=1e-6 * np.max(np.abs(swing.gains)))
+
+
+def test_the_feedback_replay_reaches_the_goal_where_the_open_loop_replay_misses_it(croc):
+    # The slender-rod arm with springs designed for the swing-up: played open loop, the torques
+    # drift by the RK4 error and the arm's sensitivity (6e-3 rad, 4e-2 rad/s: outside the tolerance).
+    from twolink_pin.control.optimal import GoalError, replay, solve_optimal, spring_set
+
+    task = swing_up(2.0)
+    rod = load_arm(TwoLinkParameters.paper("slender-rod"))
+    arm = rod.replace(springs=list(spring_set(rod, task, "designed")))
+    result = solve_optimal(arm, task)
+    assert result.status == "solved", result.reason
+    ends = {}
+    for feedback in (False, True):
+        run = replay(arm, result, feedback=feedback)
+        ends[feedback] = GoalError.of(np.concatenate([run.q[-1], run.v[-1]]), task.x_goal)
+    assert not ends[False].within(result.tolerance)
+    assert ends[True].within(result.tolerance)
+    assert ends[True].angle < 1e-4 and ends[True].velocity < 1e-3
+
+
+def test_the_status_is_solved_only_when_the_goal_is_reached(croc):
+    from twolink_pin.control.optimal import solve_optimal
+
+    quick = solve_optimal(ARM, swing_up(1e-6))  # converges at once, to a motion that does not move
+    assert quick.converged and quick.status == "missed the goal"
+    assert "3.1 rad" in quick.reason and "0.002 rad" in quick.reason
+    loose = solve_optimal(ARM, swing_up(1e-6), goal_tolerance=4.0)  # the same numbers, a tolerance of 4 rad
+    assert loose.status == "solved"
+    with pytest.raises(StateError, match="shorter than"):
+        solve_optimal(ARM, swing_up(1e-300))
+    with pytest.raises(StateError, match="goal tolerance"):
+        solve_optimal(ARM, swing_up(1.0), goal_tolerance=[1e-3, -1.0])
 
 
 def test_boxfddp_keeps_each_joints_torque_within_its_limit(croc):

@@ -27,7 +27,9 @@ squares); the noise is estimated from what the smoothing removes.
 and the torque residual (Pinocchio's RNEA derivatives at the estimate): the errors of
 samples whose windows overlap are correlated exactly as they are; plus the covariance of
 the compensation's own fluctuation (Gaussian fourth moments of the acceleration noise);
-for driven motions, plus the torque noise the angles do not explain.  With recorded
+for driven motions, plus white torque noise, its standard deviation estimated from what
+the same smoothing removes from the recorded torques (as the angle noise is from the
+angles: both signals are smooth, their noise is not).  With recorded
 (exact) derivatives, the ordinary least-squares covariance of the residual.  Not in
 them: the filter's bias (the signal beyond the cut-off is lost), small while the cut-off
 is well above the motion's bandwidth.
@@ -85,6 +87,7 @@ class _Samples:
     tau: FloatArray
     kernels: FloatArray | None  # (3, window) filter coefficients of q, v, a ("dot" form), None when recorded
     noise: FloatArray | None  # estimated angle noise per joint [rad], None when recorded
+    torque_noise: FloatArray | None  # estimated torque noise per joint [N m] (0 without torques), None when recorded
 
 
 def _recordings(recordings: Recording | Trajectory | Sequence[Recording | Trajectory], arm: Arm) -> list[Recording]:
@@ -114,11 +117,11 @@ def _samples(rec: Recording, derivatives: str, cutoff_hz: float, polyorder: int)
         if rec.v is None or rec.a is None:
             raise IdentificationError(f"{rec.source}: derivatives='recorded' but the log has no recorded velocities "
                                       "and accelerations", name="derivatives")
-        return _Samples(rec.q, rec.v, rec.a, tau, None, None), "recorded velocities and accelerations"
+        return _Samples(rec.q, rec.v, rec.a, tau, None, None, None), "recorded velocities and accelerations"
     sg = savitzky_golay(sample_rate(rec.t), cutoff_hz, polyorder)
     q, v, a = sg.derivatives(rec.q)
     inner = sg.interior(len(rec))
-    return (_Samples(q[inner], v[inner], a[inner], tau[inner], sg.kernels(), sg.noise(rec.q)),
+    return (_Samples(q[inner], v[inner], a[inner], tau[inner], sg.kernels(), sg.noise(rec.q), sg.noise(tau)),
             sg.describe())
 
 
@@ -274,7 +277,7 @@ def _solve(wb: FloatArray, y: FloatArray, prior: FloatArray, nv: int,
         norms = np.linalg.norm(ww, axis=0)
         scale = np.where(norms > 0.0, norms, 1.0)
         wn = ww / scale
-        u, s, vt = np.linalg.svd(wn, full_matrices=False)
+        _, s, vt = np.linalg.svd(np.linalg.qr(wn, mode="r"))  # wn's singular values and vectors, through its R
         top = s[0] if s.size and s[0] > 0 else 1.0
         on = s > EXCITATION_TOLERANCE * top
         x0 = prior * scale
@@ -413,19 +416,19 @@ def _with_covariance(fit: _Fit, jacobians: _Derivatives, blocks: Sequence[_Sampl
     :math:`\delta\theta = \sum_n G_n \sum_d R_d(n)\,\delta_d(n)` with
     :math:`\delta_d(n) = \sum_k c^d_k\,\varepsilon_{n+k}` (``R_d`` the residual's
     Jacobians, ``G_n`` the estimate's sensitivity to the residual at sample ``n``); for
-    driven motions the residual variance the angle noise does not explain is added as
-    torque noise.  Recorded derivatives: the least-squares covariance of the residual.
+    driven motions plus white torque noise of the standard deviation the same smoothing
+    shows on the recorded torques, :math:`\sum_n G_n \Sigma_\tau G_n^T`.  Recorded
+    derivatives: the least-squares covariance of the residual.
     """
     size, rows = fit.influence.shape
     nv = blocks[0].q.shape[1]
     cov = np.zeros((size, size))
     offset = 0
-    explained = np.zeros(nv)
     for block in blocks:
         n = block.q.shape[0]
         g = fit.influence[:, offset * nv:(offset + n) * nv].reshape(size, n, nv).transpose(1, 0, 2)  # (N, size, nv)
         offset += n
-        if block.kernels is None or block.noise is None:
+        if block.kernels is None or block.noise is None or block.torque_noise is None:
             continue
         jac = jacobians(block.q, block.v, block.a)  # (N, 3, nv, nv)
         coefficient = np.zeros((n + block.kernels.shape[1] - 1, size, nv))
@@ -433,14 +436,12 @@ def _with_covariance(fit: _Fit, jacobians: _Derivatives, blocks: Sequence[_Sampl
             a_d = np.einsum("nsj,nji->nsi", g, jac[:, d])
             coefficient += scipy.signal.fftconvolve(a_d, block.kernels[d][:, np.newaxis, np.newaxis], axes=0)
         cov += np.einsum("msi,mti,i->st", coefficient, coefficient, block.noise**2)
-        gram = block.kernels @ block.kernels.T  # (3, 3)
-        explained += np.einsum("ndji,neji,de,i->j", jac, jac, gram, block.noise**2) / n
-    total = np.array([np.mean(fit.residual[j::nv] ** 2) for j in range(nv)])
-    rest = total if all(b.kernels is None for b in blocks) else (np.zeros(nv) if free else
-                                                                 np.clip(total - explained / len(blocks), 0, None))
-    if np.any(rest > 0):
+        if not free:
+            cov += np.einsum("nsj,ntj,j->st", g, g, block.torque_noise**2)
+    if all(b.kernels is None for b in blocks):
+        total = np.array([np.mean(fit.residual[j::nv] ** 2) for j in range(nv)])
         dof = rows / max(rows - int(np.sum(fit.excited)), 1)
-        cov += (fit.influence * np.tile(rest, rows // nv)[np.newaxis, :] * dof) @ fit.influence.T
+        cov += (fit.influence * np.tile(total, rows // nv)[np.newaxis, :] * dof) @ fit.influence.T
     keep = np.outer(fit.excited, fit.excited)
     return replace(fit, covariance=np.where(keep, cov, np.nan))
 

@@ -105,9 +105,10 @@ class SavitzkyGolay:
         return slice(half, n - half)
 
     def noise(self, q: ArrayLike) -> FloatArray:
-        """Estimated standard deviation [rad] per joint of white noise on the angles ``q``,
-        from the residual of the smoothing: ``E|q - q_s|^2 = sigma^2 (1 - h_0)``, ``h_0`` the
-        filter's centre coefficient (the signal passing the filter unchanged)."""
+        """Estimated standard deviation per joint of white noise on a sampled signal ``q`` (the
+        angles [rad], the torques [N m]), from the residual of the smoothing:
+        ``E|q - q_s|^2 = sigma^2 (1 - h_0)``, ``h_0`` the filter's centre coefficient (the
+        signal passing the filter unchanged)."""
         q = np.asarray(q, dtype=float)
         smooth = scipy.signal.savgol_filter(q, self.window, self.polyorder, axis=0, mode="interp")
         h0 = float(scipy.signal.savgol_coeffs(self.window, self.polyorder)[self.window // 2])

@@ -3,7 +3,8 @@
 :func:`solve_optimal` solves a minimum-effort :class:`Task` (a rest-to-rest
 :func:`move`, a :func:`swing_up`) with FDDP (BoxFDDP under a torque limit) on
 :class:`~.model.SpringArmActionModel`, the arm's dynamics with its springs and dampers;
-:func:`replay` plays the torques open loop through :func:`twolink_pin.simulate`;
+:func:`replay` plays them on the arm through :func:`twolink_pin.simulate`, closing the
+loop with the solver's own Riccati gains (or open loop), one hold interval at a time;
 :func:`compare_springs` and :func:`co_design` answer which springs make the job cheapest.
 
 Crocoddyl is imported only when a problem is built: this package imports without it,
@@ -12,7 +13,7 @@ command.
 """
 
 from ._crocoddyl import INSTALL, require_crocoddyl
-from .solve import OptimalMotion, motor_energy, replay, rollout, solve_optimal
+from .solve import GOAL_TOLERANCE, STATUSES, GoalError, OptimalMotion, motor_energy, replay, rollout, solve_optimal
 from .study import (
     SPRING_CHOICES,
     SPRING_NAMES,
@@ -29,11 +30,14 @@ from .study import (
 from .tasks import Task, move, parse_task, swing_up
 
 __all__ = [
+    "GOAL_TOLERANCE",
     "INSTALL",
     "SPRING_CHOICES",
     "SPRING_NAMES",
+    "STATUSES",
     "CoDesign",
     "Comparison",
+    "GoalError",
     "OptimalMotion",
     "Round",
     "Row",

@@ -126,6 +126,9 @@ class OptimalMotion:
         gains: The solver's feedback gains ``K_k`` ``(N, nv, 2 nv)`` [N m/rad, N m s/rad]:
             ``u = u_k - K_k (x - x_k)``.
         tolerance: The goal tolerance ``(rad, rad/s)`` the status is judged by.
+        rollout_end: The final state of the solver's RK4 rolled out from the start under
+            ``u`` ``(2 nv,)``: what the torques do in the solver's model (an unconverged
+            FDDP's knots may have gaps, and their last state say nothing of the torques).
     """
 
     task: Task
@@ -141,6 +144,7 @@ class OptimalMotion:
     torque_limit: FloatArray | None = None
     gains: FloatArray | None = None
     tolerance: tuple[float, float] = GOAL_TOLERANCE
+    rollout_end: FloatArray | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -170,8 +174,9 @@ class OptimalMotion:
 
     @property
     def end_error(self) -> GoalError:
-        """The solution's final knot against the goal, per kind (rad, rad/s)."""
-        return GoalError.of(self.x[-1], self.task.x_goal)
+        """The end of the solution's torques rolled out by the solver's RK4 (:attr:`rollout_end`,
+        else the final knot) against the goal, per kind (rad, rad/s)."""
+        return GoalError.of(self.x[-1] if self.rollout_end is None else self.rollout_end, self.task.x_goal)
 
     @property
     def status(self) -> str:
@@ -184,7 +189,7 @@ class OptimalMotion:
     def reason(self) -> str:
         """Why the status is what it is, in words."""
         tol = f"tolerance {self.tolerance[0]:g} rad, {self.tolerance[1]:g} rad/s"
-        end = f"its final state is {self.end_error} from the goal ({tol})"
+        end = f"its torques end {self.end_error} from the goal in the solver's model ({tol})"
         if self.converged:
             return f"converged in {self.iterations} iterations; {end}"
         return f"FDDP did not meet its stopping criterion in {self.iterations} iterations; {end}"
@@ -303,6 +308,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
                          stiffness=arm.stiffness.copy(), rest_angles=arm.rest_angles.copy(),
                          iterations=int(solver.iter), converged=converged, solve_seconds=seconds,
                          cost=float(solver.cost), torque_limit=limit, gains=gains, tolerance=tolerance,
+                         rollout_end=np.array(problem.rollout(list(u)))[-1],  # copied whole: its items are views
                          extra={"accelerations": accelerations})
 
 
