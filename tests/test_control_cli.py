@@ -95,3 +95,44 @@ def test_optimal_without_crocoddyl_says_how_to_install_it(tmp_path, capsys, monk
     err = capsys.readouterr().err
     assert "pip install 'twolink-pin[optimal]'" in err and err.count("\n") == 1
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_optimal_that_misses_its_goal_exits_1_and_says_why_on_the_last_line(tmp_path, capsys):
+    pytest.importorskip("crocoddyl")
+    out = tmp_path / "quick.npz"
+    task = ["optimal", "paper:printed", "--task", "swing-up:1e-6", "--springs", "none", "--out", str(out)]
+    assert main(task) == 1  # a microsecond swing-up converges to hardly moving: 3.1 rad short
+    captured = capsys.readouterr()
+    last = captured.err.strip().splitlines()[-1]
+    assert last.startswith("twolink optimal: not solved: 'none' missed the goal") and "3.1 rad" in last
+    assert "| missed the goal |" in captured.out and out.exists()  # still printed and saved
+    assert main([*task, "--goal-tolerance", "4"]) == 0  # the same numbers within 4 rad: solved
+    assert "not solved" not in capsys.readouterr().err
+
+
+def test_optimal_help_documents_the_exit_status_and_the_tolerance(capsys):
+    with pytest.raises(SystemExit):
+        main(["optimal", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "exit status: 0 when every solve is solved; 1 when one is not" in text and "--goal-tolerance" in text
+
+
+def test_optimal_saves_the_knots_and_gains_its_feedback_replay_used(tmp_path, capsys):
+    pytest.importorskip("crocoddyl")
+    from twolink_pin import TwoLinkParameters, load_arm, simulate
+
+    out = tmp_path / "move.npz"
+    assert main(["optimal", "paper:printed", "--task", "move:0,0:1,-0.5:1", "--springs", "none", "--knots", "25",
+                 "--out", str(out)]) == 0
+    run = Trajectory.load(out)
+    saved = run.metadata.extra["optimal"]
+    x, u, gains = (np.array(saved[k]) for k in ("knot_states", "knot_torques", "gains"))
+    assert gains.shape == (25, 2, 4) and saved["status"] == "solved"
+    # the saved law, played by hand: at each knot u_k - K_k (x - x_k), held over the step
+    arm, state = load_arm(TwoLinkParameters.paper("printed")), x[0]
+    for k in range(25):
+        tau = u[k] - gains[k] @ (state - x[k])
+        np.testing.assert_allclose(run.tau[4 * k], tau, rtol=1e-9, atol=1e-9)
+        step = simulate(arm, state[:2], state[2:], 1.0 / 25, samples=2, torque=lambda t, q, v, tau=tau: tau)
+        state = np.concatenate([step.q[-1], step.v[-1]])
+    np.testing.assert_allclose(state, np.concatenate([run.q[-1], run.v[-1]]), atol=1e-9)

@@ -28,7 +28,8 @@ def test_the_section_tabulates_the_swing_up_and_writes_its_figure(tmp_path, monk
     assert set(rows) == {"none", "paper", "designed"}
     for label, row in rows.items():
         assert f"| {label} |" in text and f"{row['effort']:.4g}" in text
-        assert row["goal_error"] < 1e-3 and row["converged"]
+        assert row["status"] == "solved", row["reason"]
+        assert row["feedback_angle_error"] < 2e-3 and row["feedback_velocity_error"] < 1e-2
     saving = data["saving_vs_none"]["paper"]
     assert optimal_motions.verdict(saving) in text
     assert data["spring1_push_at_start_N_m"] == pytest.approx(40.0 * 3.141592653589793, rel=1e-12)
@@ -42,15 +43,28 @@ def test_without_crocoddyl_the_section_says_it_was_skipped(tmp_path, monkeypatch
     assert "Skipped" in text and "pip install 'twolink-pin[optimal]'" in text and files == []
 
 
-def test_the_replay_sentence_follows_convergence_and_numbers():
+def _row(label, status, closed=(1e-5, 2e-5), opened=(6e-3, 4e-2)):  # noqa: ANN001, ANN202
     from types import SimpleNamespace
 
-    def row(label, converged, error):  # noqa: ANN001, ANN202
-        return SimpleNamespace(label=label, replay_error=error,
-                               result=SimpleNamespace(converged=converged, iterations=200 if not converged else 20))
+    from twolink_pin.control.optimal import GOAL_TOLERANCE, GoalError
 
-    both = optimal_motions.replay_sentence([row("none", True, 0.06), row("designed", True, 0.04)], 20)
-    assert "converged solutions (none, designed) end within 0.06" in both and "did not converge" not in both
-    mixed = optimal_motions.replay_sentence([row("none", True, 0.06), row("paper", False, 3.9)], 20)
-    assert "(none) end within 0.06" in mixed
-    assert "The paper solution did not converge in 200 iterations" in mixed and "ends 3.9 away" in mixed
+    return SimpleNamespace(label=label, status=status, closed_loop=GoalError(*closed), open_loop=GoalError(*opened),
+                           result=SimpleNamespace(iterations=200 if status != "solved" else 20,
+                                                  tolerance=GOAL_TOLERANCE))
+
+
+def test_a_ratio_of_efforts_is_quoted_only_between_solved_motions():
+    assert optimal_motions.compared(_row("paper", "solved"), _row("none", "solved"), -6.0) == \
+        "they cost 7 times the effort"
+    unsolved = optimal_motions.compared(_row("paper", "not converged"), _row("none", "solved"), -6.0)
+    assert "times" not in unsolved and "the paper solve not converged (200 iterations)" in unsolved
+
+
+def test_the_replay_sentence_gives_both_replays_and_judges_the_feedback_one():
+    rows = [_row("none", "solved"), _row("designed", "solved", opened=(5.7e-3, 5.4e-2))]
+    text = optimal_motions.replay_sentence(rows, 20)
+    assert "end none 1e-05 rad, 2e-05 rad/s, designed 1e-05 rad, 2e-05 rad/s" in text
+    assert "all within the goal tolerance of 0.002 rad and 0.01 rad/s" in text
+    assert "open loop, the same torques end none 0.006 rad, 0.04 rad/s, designed 0.0057 rad, 0.054 rad/s" in text
+    missed = optimal_motions.replay_sentence([_row("paper", "solved", closed=(3e-3, 1e-3))], 20)
+    assert "not all within" in missed
