@@ -51,10 +51,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 @report_warnings
 def run(args: argparse.Namespace) -> int:
-    """Solve, print the comparison, save the best motion; exit status 1 (the last line says why) if one is not solved."""
+    """Solve, print the comparison, save the best motion; exit 1 if one is not solved (the last line says why)."""
     import sys
 
-    from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
+    from ..control.optimal import compare_springs, comparison_figure, parse_task, require_crocoddyl
 
     out = run_output(args.out)
     require_crocoddyl()
@@ -86,8 +86,7 @@ def run(args: argparse.Namespace) -> int:
     print("\n".join(lines))
     solved = [r for r in comparison.rows if r.status == "solved"]
     best = min(solved or comparison.rows, key=lambda r: r.result.effort)
-    sprung = arm.replace(springs=list(best.springs))
-    trajectory = replay(sprung, best.result)
+    trajectory = best.run
     m = best.result
     saved = {**best.to_dict(), "knot_times": m.t, "knot_states": m.x, "knot_torques": m.u, "gains": m.gains,
              "feedback_law": "u = knot_torques[k] - gains[k] @ (x - knot_states[k]) held over [t_k, t_k+1), "

@@ -34,7 +34,7 @@ state is within the goal tolerance (angles and velocities apart); else ``"missed
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -345,12 +345,17 @@ def replay(arm: Arm, result: OptimalMotion, *, feedback: bool = True, samples_pe
     pieces: list[Trajectory] = []
     for i in range(n):
         tau = result.feedback(i, np.concatenate([q, v])) if feedback else result.u[i].copy()
-        piece = simulate(arm, q, v, h, t_eval=local, torque=lambda t, qq, vv, tau=tau: tau, rtol=rtol, atol=atol)
+        piece = simulate(arm, q, v, h, t_eval=local, torque=_held(tau), rtol=rtol, atol=atol)
         pieces.append(piece)
         if not piece.success:
             break
         q, v = piece.q[-1].copy(), piece.v[-1].copy()
     return _stitched(pieces, result.t[: len(pieces)], feedback)
+
+
+def _held(tau: FloatArray) -> Callable[[float, FloatArray, FloatArray], FloatArray]:
+    """The constant torque ``tau`` [N m] as a ``simulate`` torque."""
+    return lambda t, q, v: tau
 
 
 def _stitched(pieces: Sequence[Trajectory], starts: FloatArray, feedback: bool) -> Trajectory:

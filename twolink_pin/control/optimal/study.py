@@ -89,6 +89,7 @@ class Row:
         replay_error: ``|x(T)|`` of the open-loop replay minus the solution's final state.
         open_loop: The open-loop replay's final state against the goal.
         closed_loop: The feedback replay's (the solver's gains closing the loop) against the goal.
+        run: The feedback replay.
     """
 
     label: str
@@ -99,10 +100,11 @@ class Row:
     replay_error: float
     open_loop: GoalError
     closed_loop: GoalError
+    run: Trajectory
 
     @property
     def status(self) -> str:
-        """The result's status, and ``"missed the goal"`` when its feedback replay on the arm ends outside the tolerance."""
+        """The result's status; ``"missed the goal"`` also when its feedback replay ends outside the tolerance."""
         if self.result.status == "solved" and not self.closed_loop.within(self.result.tolerance):
             return "missed the goal"
         return self.result.status
@@ -135,7 +137,7 @@ def played(label: str, springs: Sequence[Spring], sprung: Arm, result: OptimalMo
     pos, absolute = motor_energy(closed)
     goal = result.task.x_goal
     return Row(label, tuple(springs), result, pos, absolute, float(np.linalg.norm(_end(opened) - result.x[-1])),
-               GoalError.of(_end(opened), goal), GoalError.of(_end(closed), goal))
+               GoalError.of(_end(opened), goal), GoalError.of(_end(closed), goal), closed)
 
 
 def evaluate(arm: Arm, task: Task, label: str, springs: Sequence[Spring], **solve_options: Any) -> Row:
