@@ -24,7 +24,7 @@ RUN_KERNEL = textwrap.dedent("""
     b = simulate_batch(arm, x0[None, :2], x0[None, 2:], 1e-3, dt=1e-3, method="euler", samples=2)
     a = arm.forward_dynamics(x0[:2], x0[2:])  # Pinocchio's ABA, independent of the kernel
     assert np.allclose(b.v[-1, 0], 1e-3 * a, rtol=1e-12, atol=0), (b.v[-1, 0], a)
-    from twolink_pin.compiled import _cache
+    from twolink_pin.simulation.compiled import _cache
     print("CACHE", _cache.CACHE)
 """)
 
@@ -59,7 +59,7 @@ def test_an_unwritable_cache_folder_runs_uncached_with_one_warning(tmp_path: Pat
 
 
 def test_the_default_folder_is_the_users_cache_folder(tmp_path: Path) -> None:
-    code = "from twolink_pin.compiled._cache import user_cache_dir; print(user_cache_dir())"
+    code = "from twolink_pin.simulation.compiled._cache import user_cache_dir; print(user_cache_dir())"
     env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
     env_without = {k: v for k, v in os.environ.items() if k != "TWOLINK_PIN_CACHE_DIR"} | env
     done = subprocess.run([sys.executable, "-c", code], env=env_without, capture_output=True, text=True, timeout=120)
@@ -77,7 +77,7 @@ def test_the_users_own_numba_code_keeps_numbas_cache_location(tmp_path: Path) ->
         def twice(x):
             return 2.0 * x
     """))
-    code = "import twolink_pin.compiled.two_link, mine; assert mine.twice(2.0) == 4.0"
+    code = "import twolink_pin.simulation.compiled.two_link, mine; assert mine.twice(2.0) == 4.0"
     ours = tmp_path / "ours"
     done = _run(code, {"TWOLINK_PIN_CACHE_DIR": str(ours), "PYTHONPATH": str(tmp_path)}, tmp_path)
     assert done.returncode == 0, done.stderr
