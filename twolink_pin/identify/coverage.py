@@ -21,10 +21,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..model.arm import Arm
 from ..errors import ExcitationWarning
-from ..urdf_io.loading import load_arm
+from ..model.arm import Arm
 from ..model.parameters import Spring, TwoLinkParameters
+from ..urdf_io.loading import load_arm
 from .estimate import identify
 from .excitation import excitation_motion
 from .recording import Recording
