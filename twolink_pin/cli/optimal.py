@@ -105,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     failed = [r for r in comparison.rows if r.status != "solved"]
     if failed:
         sys.stdout.flush()
-        hint = " (more --max-iterations may let it converge)" if any(r.status == "not converged" for r in failed) else ""
+        stuck = any(r.status == "not converged" for r in failed)
+        hint = " (more --max-iterations may let it converge)" if stuck else ""
         print("twolink optimal: not solved: " + "; ".join(f"'{r.label}' {r.status}: {r.reason}" for r in failed)
               + hint, file=sys.stderr)
         return 1
