@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import trajectory_io
+from . import rosbag_io, trajectory_io
 from .arm import Arm
 from .checks import FloatArray
 from .energy import Energy
@@ -264,30 +264,38 @@ class Trajectory:
                 "dissipated": self.dissipated, "input_work": self.input_work}
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write to ``path`` (``.npz`` or ``.csv``, by suffix), atomically; returns the path.
+        """Write to ``path`` (``.npz``, ``.csv`` or ``.mcap``, by suffix), atomically; returns the path.
 
-        See :mod:`twolink_pin.trajectory_io` for the formats.
+        See :mod:`twolink_pin.trajectory_io` for the file formats and
+        :mod:`twolink_pin.rosbag_io` for the ROS 2 bag (``.mcap``: joint states, the links'
+        TF frames from the arm rebuilt from the metadata, and every array of the run).
 
         Raises:
             TrajectoryFileError: unknown suffix, missing folder or a failed write.
+            DependencyError: ``.mcap`` without the rosbags package (the ``ros`` extra).
         """
         header = trajectory_io.file_header(success=self.success, message=self.message, nfev=self.nfev,
                                            metadata=self.metadata.to_dict())
+        if Path(path).suffix.lower() == rosbag_io.SUFFIX:
+            return rosbag_io.write_run(path, header, self.arrays(), self.joint_names, self.arm())
         return trajectory_io.write(path, header, self.arrays(), self.joint_names)
 
     @classmethod
     def load(cls, path: str | os.PathLike, arm: Arm | None = None, *, max_bytes: int | None = None) -> Trajectory:
-        """Read a ``.npz`` or ``.csv`` trajectory file.
+        """Read a ``.npz`` or ``.csv`` trajectory file, or a ROS 2 bag :meth:`save` wrote (``.mcap``).
 
         When ``arm`` is given, the file must have been recorded on the same joints.
         ``max_bytes`` raises the size limit of an untrusted file (default 1 GiB for
-        ``.npz``, 256 MiB for ``.csv``; see :mod:`twolink_pin.trajectory_io`).
+        ``.npz`` and bags, 256 MiB for ``.csv``; see :mod:`twolink_pin.trajectory_io`).
 
         Raises:
             TrajectoryFileError: missing, corrupt, oversized or pickled file, metadata
                 of the wrong schema, or another arm's.
         """
-        raw = trajectory_io.read(path, max_bytes=max_bytes)
+        if rosbag_io.is_bag(path):
+            raw = rosbag_io.read_run(path, max_bytes=max_bytes)
+        else:
+            raw = trajectory_io.read(path, max_bytes=max_bytes)
         meta = TrajectoryMetadata.from_dict(raw.header["metadata"], path)
         a = raw.arrays
         trajectory = cls(

@@ -148,7 +148,8 @@ def parse_json(path: str | os.PathLike, text: str, *, max_depth: int = MAX_JSON_
         raise bad_file(path, f"metadata is not valid JSON ({type(err).__name__}: {err})") from err
 
 
-def _parse_header(path: Path, text: str) -> tuple[tuple[str, ...], dict[str, Any]]:
+def parse_header(path: str | os.PathLike, text: str) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """The joint names and the checked JSON header ``text`` of a trajectory file."""
     raw = parse_json(path, text)
     if not isinstance(raw, dict) or raw.get("format") != FORMAT:
         raise bad_file(path, f"not a {FORMAT} file (no '{FORMAT}' header)")
@@ -173,7 +174,10 @@ def _parse_header(path: Path, text: str) -> tuple[tuple[str, ...], dict[str, Any
     return tuple(names), raw
 
 
-def _check(path: Path, header: dict[str, Any], names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> RawTrajectory:
+def check_arrays(path: str | os.PathLike, header: dict[str, Any], names: tuple[str, ...],
+                 arrays: dict[str, np.ndarray]) -> RawTrajectory:
+    """``arrays`` checked against the format (shapes for the joint count, finite, ``t``
+    strictly increasing), with the header, as a :class:`RawTrajectory`."""
     nv = len(names)
     t = arrays["t"]
     n = t.shape[0] if t.ndim == 1 else -1
@@ -356,8 +360,8 @@ def _load_npz(path: Path, max_bytes: int, max_ratio: float) -> RawTrajectory:
     raw_meta = loaded.pop("metadata")
     if raw_meta.shape != (1,):
         raise bad_file(path, f"'metadata' must be a one-element string array, got {raw_meta.dtype} {raw_meta.shape}")
-    names, header = _parse_header(path, str(raw_meta[0]))
-    return _check(path, header, names, loaded)
+    names, header = parse_header(path, str(raw_meta[0]))
+    return check_arrays(path, header, names, loaded)
 
 
 # ---------------------------------------------------------------------- csv
@@ -436,7 +440,7 @@ def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
             second = _line(fh, max_bytes, path, 2, "the metadata")
             if not second.startswith("# metadata: "):
                 raise bad_file(path, "second line must be '# metadata: <JSON>'")
-            names, header = _parse_header(path, second[len("# metadata: "):])
+            names, header = parse_header(path, second[len("# metadata: "):])
             expected = csv_columns(names)
             try:
                 got = next(csv.reader([_line(fh, _MAX_HEADER_LINE, path, 3, "the column header")]), [])
@@ -471,7 +475,7 @@ def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
     for name, _ in SCALAR_QUANTITIES:
         arrays[name] = values[:, col]
         col += 1
-    return _check(path, header, names, arrays)
+    return check_arrays(path, header, names, arrays)
 
 
 # ---------------------------------------------------------------------- public

@@ -66,16 +66,22 @@ def parse_vector(text: str, what: str, nv: int | None = None) -> np.ndarray:
 
 
 def run_output(text: str) -> Path:
-    """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name in a folder that exists.
+    """``--out FILE`` of a command that saves a run: a ``.npz``, ``.csv`` or ``.mcap`` (ROS 2
+    bag) name in a folder that exists.
 
     Raises:
         TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
+        DependencyError: ``.mcap`` without the rosbags package.
     """
+    from .. import rosbag_io
     from ..trajectory_io import SUFFIXES
 
     out = Path(text)
-    if out.suffix.lower() not in SUFFIXES:
-        raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
+    suffix = out.suffix.lower()
+    if suffix not in (*SUFFIXES, rosbag_io.SUFFIX):
+        raise TrajectoryFileError(f"--out {out}: expected a .npz, .csv or .mcap file name", path=str(out))
+    if suffix == rosbag_io.SUFFIX:
+        rosbag_io.rosbags()
     if not (out.parent if str(out.parent) else Path(".")).is_dir():
         raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
     return out

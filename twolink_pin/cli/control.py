@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--region", default=None, metavar="R1,R2,...",
                         help="also estimate the region of attraction: radii of spheres of starts about the "
                              "reference state (64 starts each, batched RK4)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 

@@ -35,7 +35,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
     parser.add_argument("--torque-limit", default=None, metavar="TAU[,TAU...]",
                         help="per-joint torque limit [N m] (BoxFDDP)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="the least-effort motion, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE",
+                        help="the least-effort motion, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 
