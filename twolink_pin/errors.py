@@ -252,6 +252,12 @@ class VizWarning(TwoLinkWarning):
     """The view is drawn but may mislead (e.g. a joint turns too far between frames)."""
 
 
+class RecordingWarning(TwoLinkWarning):
+    """A recorded log (a ROS bag) is read with a change the method needs, which the warning
+    names: joints ignored, repeated messages dropped, the bag's receive time used for
+    unstamped messages, samples resampled to an even period."""
+
+
 class ExcitationWarning(TwoLinkWarning):
     """A recorded motion does not excite (or hardly excites) a parameter being identified:
     it is reported as such and not fitted from noise (:mod:`twolink_pin.identify`)."""

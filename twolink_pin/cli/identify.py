@@ -12,6 +12,7 @@ from ..errors import ExcitationWarning, IdentificationError, OutputPathError, Pa
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..loading import load_arm
+from ..rosbag_io import TOPIC
 from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
 
 
@@ -23,13 +24,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Least squares on Pinocchio's joint-torque regressor plus spring, damping and friction columns, reduced "
             "to the base parameters. SOURCE (a URDF path, 'erd:NAME' or 'paper[:READING]') gives the arm's structure "
-            "and the values kept where the motion excites nothing. LOG is a .npz/.csv written by 'twolink simulate' "
-            "or a CSV with columns 't [s]', 'q[JOINT] [rad]' and optionally 'tau[JOINT] [N m]'. A free motion "
-            "fixes the parameters only up to a common factor: give one --known quantity that fixes it (a spring "
+            "and the values kept where the motion excites nothing. LOG is a .npz/.csv/.mcap written by 'twolink "
+            "simulate', a CSV with columns 't [s]', 'q[JOINT] [rad]' and optionally 'tau[JOINT] [N m]', or a robot's "
+            "ROS 2 bag (a rosbag2 folder or a .mcap file) of sensor_msgs/msg/JointState on --topic: joints matched by "
+            "name, position as the angles, effort as the motor torques, irregular samples resampled to the median "
+            "period. A free motion fixes the parameters only up to a common factor: give one --known quantity that "
+            "fixes it (a spring "
             "stiffness, a damping, a first moment such as mx2) or --inertia source."),
     )
     parser.add_argument("source", metavar="SOURCE")
-    parser.add_argument("log", metavar="LOG", help="recorded motion: .npz or .csv")
+    parser.add_argument("log", metavar="LOG", help="recorded motion: .npz, .csv, .mcap or a rosbag2 folder")
+    parser.add_argument("--topic", default=TOPIC, metavar="TOPIC",
+                        help=f"the JointState topic of a ROS 2 bag (default {TOPIC})")
     parser.add_argument("--free", action="store_true", help="the motion had no motor torque (ignore any tau columns)")
     parser.add_argument("--known", action="append", default=[], metavar="NAME=VALUE",
                         help="a known parameter [SI]: KIND[JOINT] or KIND<n> with KIND m, mx, my, mz, Ixx ... Izz, k, "
@@ -76,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         arm = load_arm(resolve_source(args.source), **arm_overrides(args))
-        recording = Recording.load(args.log)
+        recording = Recording.load(args.log, topic=args.topic, joints=arm.joint_names)
         reference = None
         if recording.v is not None:  # a simulated log: its metadata names the arm that made it
             from ..trajectory import Trajectory

@@ -41,6 +41,8 @@ DEFAULT_CUTOFF_HZ = 15.0
 DEFAULT_POLYORDER = 4
 #: Relative spread of the sample intervals accepted as evenly spaced.
 EVEN_SPACING = 1e-6
+#: Longest interval [median periods] :func:`even_samples` fills by interpolation.
+MAX_GAP = 5.0
 
 
 @dataclass(frozen=True)
@@ -126,6 +128,46 @@ def sample_rate(t: ArrayLike) -> float:
                          f"{dt[worst]:.6g} s, the mean {step:.6g} s (resample the log first, or pass recorded "
                          "velocities and accelerations)", name="t", value=float(t[worst]))
     return 1.0 / step
+
+
+def even_samples(t: ArrayLike, columns: dict[str, FloatArray | None], *, where: str = "log",
+                 max_gap: float = MAX_GAP) -> tuple[FloatArray, dict[str, FloatArray | None], str | None]:
+    """Times ``t`` [s] and ``columns`` (each ``(N, ...)`` or None) on an evenly spaced grid, for the filter.
+
+    Evenly spaced times (every interval within :data:`EVEN_SPACING` of the median) are
+    returned as they are, with None.  Otherwise every column is resampled at ``t[0] + k P``
+    (``P`` the median interval, up to ``t[-1]``) by a cubic spline through the samples
+    (:class:`scipy.interpolate.CubicSpline`, not-a-knot ends), and the third value says so
+    in one line: the period, the samples before and after, the missing samples filled.
+    Jitter and dropped samples are filled this way; an interval longer than ``max_gap``
+    median periods is refused, the spline would invent the motion across it.
+
+    Raises:
+        StateError: an interval over ``max_gap`` periods (naming ``where``, the time and its length).
+    """
+    import scipy.interpolate
+
+    t = np.asarray(t, dtype=float)
+    dt = np.diff(t)
+    period = float(np.median(dt))
+    if np.max(np.abs(dt - period)) <= EVEN_SPACING * period:
+        return t, columns, None
+    worst = int(np.argmax(dt))
+    if dt[worst] > max_gap * period:
+        raise StateError(f"{where}: no sample for {dt[worst]:.6g} s after t = {t[worst]:.9g} s "
+                         f"({dt[worst] / period:.1f} median periods of {period:.6g} s); at most {max_gap:g} periods "
+                         "are filled by interpolation: identify the parts on either side (Recording.part) or "
+                         "record again", name="t",
+                         expected=f"intervals <= {max_gap:g} median periods", value=float(dt[worst]))
+    n = int(np.floor((t[-1] - t[0]) / period * (1.0 + 1e-12))) + 1
+    grid = t[0] + period * np.arange(n)
+    out = {name: None if x is None else np.asarray(scipy.interpolate.CubicSpline(t, x, axis=0)(grid))
+           for name, x in columns.items()}
+    missing = int(np.sum(np.maximum(np.rint(dt / period) - 1.0, 0.0)))
+    how = (f"{where}: resampled to the median period {period * 1e3:.6g} ms ({1.0 / period:.6g} Hz) by cubic-spline "
+           f"interpolation (scipy CubicSpline) of every column, {t.size} samples -> {n}: intervals "
+           f"{dt.min() * 1e3:.6g} to {dt.max() * 1e3:.6g} ms, about {missing} missing sample(s) filled")
+    return grid, out, how
 
 
 def savitzky_golay(rate_hz: float, cutoff_hz: float = DEFAULT_CUTOFF_HZ,

@@ -1,9 +1,13 @@
 """A recorded motion to identify from: times, joint angles, optionally motor torques and
 (for simulated logs) exact velocities and accelerations.
 
-Read from a :class:`~twolink_pin.trajectory.Trajectory` or its ``.npz``/``.csv`` file,
-or from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
-every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments).
+Read from a :class:`~twolink_pin.trajectory.Trajectory` or its ``.npz``/``.csv``/``.mcap``
+file, from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
+every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments), or
+from a robot's ROS 2 bag of ``sensor_msgs/msg/JointState`` (:mod:`twolink_pin.rosbag_io`
+reads it): position as the angles, effort as the motor torques, times from the first
+message's stamp, resampled to the median period when irregular
+(:func:`~.filtering.even_samples`).
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -18,10 +23,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import rosbag_io
 from ..checks import FloatArray, integer, positive
-from ..errors import StateError, TrajectoryFileError
+from ..errors import RecordingWarning, StateError, TrajectoryFileError
 from ..trajectory import Trajectory
 from ..trajectory_io import FORMAT
+from .filtering import even_samples
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3
@@ -155,18 +162,87 @@ class Recording:
                    a=trajectory.a, source=source)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> Recording:
-        """A trajectory file (``.npz`` or ``.csv`` as :meth:`Trajectory.save` writes) or a
-        plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally ``tau[JOINT] [N m]``.
+    def load(cls, path: str | os.PathLike, *, topic: str = rosbag_io.TOPIC, joints: Sequence[str] | None = None,
+             max_bytes: int | None = None, max_messages: int | None = None) -> Recording:
+        """A trajectory file (``.npz``, ``.csv`` or ``.mcap`` as :meth:`Trajectory.save`
+        writes), a plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally
+        ``tau[JOINT] [N m]``, or a robot's ROS 2 bag (a rosbag2 folder or a ``.mcap`` file).
+
+        A bag's ``topic`` of ``sensor_msgs/msg/JointState`` gives the angles (position),
+        the torques (effort, when recorded) and the times (``header.stamp``, from the
+        first message's); ``joints`` picks the columns by name (default: every joint of
+        the first message).  What had to change for the filter is warned
+        (:class:`~twolink_pin.errors.RecordingWarning`): joints ignored, repeated messages
+        dropped, receive times for unstamped messages, irregular samples resampled.
+        ``max_bytes`` and ``max_messages`` raise the bag's limits
+        (:mod:`twolink_pin.rosbag_io`).
 
         Raises:
-            TrajectoryFileError: the file is missing or not a log.
-            StateError: a value is not finite, or the times are not strictly increasing.
+            TrajectoryFileError: the file is missing or not a log; a bag without the topic,
+                with another message type on it, corrupt, truncated, a joint missing,
+                arrays of unequal length, stamps going back (naming bag and topic).
+            StateError: a value is not finite, the times are not strictly increasing, or a
+                bag's gap is too long to fill.
+            DependencyError: a bag without the rosbags package (the ``ros`` extra).
         """
         path = Path(path)
+        if rosbag_io.is_bag(path):
+            limits = {"max_bytes": max_bytes, "max_messages": max_messages}
+            if topic == rosbag_io.TOPIC and rosbag_io.has_run_header(path, **limits):
+                recording = cls.from_trajectory(Trajectory.load(path, max_bytes=max_bytes), source=str(path))
+                return recording if joints is None else recording.columns(joints)
+            return _load_bag(path, topic, joints, **limits)
         if path.suffix.lower() == ".csv" and not _is_trajectory_csv(path):
-            return _load_plain_csv(path)
-        return cls.from_trajectory(Trajectory.load(path), source=str(path))
+            recording = _load_plain_csv(path)
+        else:
+            recording = cls.from_trajectory(Trajectory.load(path), source=str(path))
+        return recording if joints is None else recording.columns(joints)
+
+    def columns(self, joints: Sequence[str]) -> Recording:
+        """The recording of ``joints`` only, in that order.
+
+        Raises:
+            StateError: a joint that is not recorded (naming it and the recorded ones).
+        """
+        missing = [j for j in joints if j not in self.joint_names]
+        if missing:
+            raise StateError(f"{self.source}: no joint {', '.join(missing)} recorded (the log has "
+                             f"{', '.join(self.joint_names)})", name="joints", value=missing[0])
+        cols = [self.joint_names.index(j) for j in joints]
+
+        def pick(x: FloatArray | None) -> FloatArray | None:
+            return None if x is None else x[:, cols]
+
+        return Recording(t=self.t, q=self.q[:, cols], joint_names=tuple(joints), tau=pick(self.tau), v=pick(self.v),
+                         a=pick(self.a), source=self.source)
+
+
+def _load_bag(path: Path, topic: str, joints: Sequence[str] | None, **limits: int | None) -> Recording:
+    """A robot's joint states, evenly spaced for the filter; every change warned."""
+    states = rosbag_io.read_joint_states(path, topic, None if joints is None else tuple(joints), **limits)
+    where = states.where
+    notes = []
+    if states.extra_joints:
+        notes.append(f"{where}: joint(s) {', '.join(states.extra_joints)} ignored (not asked for: "
+                     f"{', '.join(states.joint_names)} are read)")
+    if states.time_source != "header.stamp":
+        notes.append(f"{where}: times from the bag's {states.time_source}")
+    if states.duplicates:
+        notes.append(f"{where}: {states.duplicates} message(s) repeating the previous one (same stamp and values) "
+                     "dropped")
+    if len(states.stamps) < MIN_SAMPLES:
+        raise StateError(f"{where}: {len(states.stamps)} samples are too few (at least {MIN_SAMPLES})", name="t",
+                         value=len(states.stamps))
+    t = (states.stamps - states.stamps[0]) / 1e9  # [s] from the first message; integer ns until then
+    t, columns, how = even_samples(t, {"q": states.position, "tau": states.effort}, where=where)
+    if how is not None:
+        notes.append(how)
+    for note in notes:
+        warnings.warn(note, RecordingWarning, stacklevel=3)
+    label = where if how is None else f"{where} (resampled)"
+    q = columns["q"]
+    assert q is not None  # the position is always recorded
+    return Recording(t=t, q=q, joint_names=states.joint_names, tau=columns["tau"], source=label)
 
 
 def _is_trajectory_csv(path: Path) -> bool:
