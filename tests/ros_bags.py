@@ -35,9 +35,9 @@ def write_joint_states(path: Path, stamps_ns, names, position, velocity=None, ef
             if msgtype == "sensor_msgs/msg/JointState":
                 msg = joint_state(
                     header=header(stamp=time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=""),
-                    name=list(per_message[i]), position=np.asarray(position[i], dtype=float),
-                    velocity=empty if velocity is None else np.asarray(velocity[i], dtype=float),
-                    effort=empty if effort is None else np.asarray(effort[i], dtype=float))
+                    name=list(per_message[i]), position=np.ascontiguousarray(position[i], dtype=float),
+                    velocity=empty if velocity is None else np.ascontiguousarray(velocity[i], dtype=float),
+                    effort=empty if effort is None else np.ascontiguousarray(effort[i], dtype=float))
             else:  # another message type on the topic
                 msg = types[msgtype](data=f"sample {i}")
             recv = ns if received_ns is None else int(received_ns[i])
