@@ -1,4 +1,4 @@
-"""ROS 2 bags in and out (twolink_pin.rosbag_io): a robot driver's JointState log read by
+"""ROS 2 bags in and out (twolink_pin.simulation.rosbag_io): a robot driver's JointState log read by
 name and identified, a run written as MCAP and read back, and the bad bags refused.
 
 Bags are written here through rosbags' own writer (tests/ros_bags.py), and the written
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +17,7 @@ pytest.importorskip("rosbags")
 
 from tests.ros_bags import EPOCH_NS, driver_order, mcap_file, write_joint_states  # noqa: E402
 from twolink_pin import Spring, Trajectory, TwoLinkParameters, load_arm, simulate  # noqa: E402
-from twolink_pin import closed_form as cf  # noqa: E402
+from twolink_pin.reference import closed_form as cf  # noqa: E402
 from twolink_pin.cli import main  # noqa: E402
 from twolink_pin.errors import DependencyError, RecordingWarning, StateError, TrajectoryFileError  # noqa: E402
 from twolink_pin.identify import Recording, excitation_motion, identify  # noqa: E402
@@ -266,7 +265,7 @@ def test_not_a_bag(tmp_path):
 
 
 def test_without_rosbags_the_error_names_the_extra(monkeypatch):
-    from twolink_pin import rosbag_io
+    from twolink_pin.simulation import rosbag_io
 
     for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
         monkeypatch.delitem(sys.modules, name)

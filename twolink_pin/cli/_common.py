@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
+from ..model.parameters import Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
-from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
 
 def resolve_source(text: str) -> Any:
@@ -73,8 +73,8 @@ def run_output(text: str) -> Path:
         TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
         DependencyError: ``.mcap`` without the rosbags package.
     """
-    from .. import rosbag_io
-    from ..trajectory_io import SUFFIXES
+    from ..simulation import rosbag_io
+    from ..simulation.trajectory_io import SUFFIXES
 
     out = Path(text)
     suffix = out.suffix.lower()

@@ -9,8 +9,8 @@ import warnings
 import numpy as np
 
 from ..errors import StateError
-from ..loading import load_arm
-from ..simulation import MATLAB_ODE45, METHODS, simulate
+from ..simulation.motion import MATLAB_ODE45, METHODS, simulate
+from ..urdf_io.loading import load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source, run_output
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad], the paper's Section 5 initial angles

@@ -1,10 +1,10 @@
 """A recorded motion to identify from: times, joint angles, optionally motor torques and
 (for simulated logs) exact velocities and accelerations.
 
-Read from a :class:`~twolink_pin.trajectory.Trajectory` or its ``.npz``/``.csv``/``.mcap``
+Read from a :class:`~twolink_pin.simulation.trajectory.Trajectory` or its ``.npz``/``.csv``/``.mcap``
 file, from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
 every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments), or
-from a robot's ROS 2 bag of ``sensor_msgs/msg/JointState`` (:mod:`twolink_pin.rosbag_io`
+from a robot's ROS 2 bag of ``sensor_msgs/msg/JointState`` (:mod:`twolink_pin.simulation.rosbag_io`
 reads it): position as the angles, effort as the motor torques, times from the first
 message's stamp, resampled to the median period when irregular
 (:func:`~.filtering.even_samples`).
@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import rosbag_io
 from ..checks import FloatArray, integer, positive
 from ..errors import RecordingWarning, StateError, TrajectoryFileError
-from ..trajectory import Trajectory
-from ..trajectory_io import FORMAT
+from ..simulation import rosbag_io
+from ..simulation.trajectory import Trajectory
+from ..simulation.trajectory_io import FORMAT
 from .filtering import even_samples
 
 #: The fewest samples a recording may have.
@@ -175,7 +175,7 @@ class Recording:
         (:class:`~twolink_pin.errors.RecordingWarning`): joints ignored, repeated messages
         dropped, receive times for unstamped messages, irregular samples resampled.
         ``max_bytes`` and ``max_messages`` raise the bag's limits
-        (:mod:`twolink_pin.rosbag_io`).
+        (:mod:`twolink_pin.simulation.rosbag_io`).
 
         Raises:
             TrajectoryFileError: the file is missing or not a log; a bag without the topic,
