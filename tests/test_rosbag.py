@@ -331,9 +331,10 @@ def test_the_bag_holds_joint_states_and_tf_a_viewer_plays(paper_run, tmp_path):
         for link, point in zip(("link1", "link2", "tip"), points):
             tr = frames[link].transform.translation
             assert (tr.x, tr.z) == pytest.approx(tuple(point), abs=1e-12) and tr.y == pytest.approx(0, abs=1e-12)
-        rot = frames["link2"].transform.rotation  # about the joints' common axis by q1 + q2
-        angle = 2 * np.arctan2(np.linalg.norm([rot.x, rot.y, rot.z]), rot.w)
-        assert angle == pytest.approx(abs(run.q[i, 0] + run.q[i, 1]), abs=1e-9)
+        r = frames["link2"].transform.rotation  # link 2's x axis points from joint 2 to the tip
+        x_axis = (1 - 2 * (r.y**2 + r.z**2), 2 * (r.x * r.y + r.w * r.z), 2 * (r.x * r.z - r.w * r.y))
+        along = (points[2] - points[1]) / p.l2
+        assert x_axis == pytest.approx((along[0], 0.0, along[1]), abs=1e-12)
 
 
 def test_simulate_and_control_write_mcap_from_the_cli(tmp_path, capsys):

@@ -70,7 +70,15 @@ import numpy as np
 
 from .._atomic import atomic_write
 from ..errors import DependencyError, TrajectoryFileError
-from .trajectory_io import ARRAY_NAMES, JOINT_QUANTITIES, SCALAR_QUANTITIES, RawTrajectory, check_arrays, parse_header
+from .trajectory_io import (
+    ARRAY_NAMES,
+    JOINT_QUANTITIES,
+    MAX_RATIO,
+    SCALAR_QUANTITIES,
+    RawTrajectory,
+    check_arrays,
+    parse_header,
+)
 
 if TYPE_CHECKING:
     from ..model.arm import Arm
@@ -86,9 +94,11 @@ STRING = "std_msgs/msg/String"
 MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
-MAX_BYTES = 1 << 30  #: [bytes] default limit of a bag's files
+MAX_BYTES = 1 << 30  #: [bytes] default limit of a bag's files and of their chunks' decompressed sizes
 MAX_MESSAGES = 2_000_000  #: default limit of the messages a bag's index declares (33 min of 1 kHz joint states)
 _NS = 1_000_000_000  #: nanoseconds per second
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_MCAP_CHUNK = 0x06  #: opcode of an MCAP chunk record
 _SAMPLE_COLUMNS = ("a", *(name for name, _ in SCALAR_QUANTITIES))
 
 
@@ -132,6 +142,76 @@ def _size(path: Path) -> int:
     return path.stat().st_size
 
 
+def _check_mcap(path: Path, budget: list[int]) -> None:
+    """Walk the top-level records of an MCAP file before rosbags reads it: each record's
+    length must lie within the file, and each chunk's declared decompressed size (and, for
+    zstd and lz4, the size its compressed frame declares) must fit what is left of
+    ``budget[0]`` [bytes] and be at most :data:`~.trajectory_io.MAX_RATIO` times its
+    compressed size.  rosbags trusts these lengths: a corrupt one would make it allocate
+    exabytes, or decompress a bomb, before its own checks."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        if fh.read(8) != _MCAP_MAGIC:
+            raise _bad(path, "is not an MCAP file (no MCAP magic at its start)")
+        offset = 8
+        while offset < size - 8:
+            head = fh.read(9)
+            if len(head) < 9:
+                raise _bad(path, f"is truncated: a record header at byte {offset} is cut off")
+            opcode, length = head[0], struct.unpack("<Q", head[1:])[0]
+            if length > size - offset - 9:
+                raise _bad(path, f"is corrupt or truncated: the record at byte {offset} declares {length} bytes, "
+                                 f"past the end of the file ({size} bytes)")
+            if opcode == _MCAP_CHUNK:
+                _check_chunk(path, fh, offset, length, budget)
+            offset += 9 + length
+            fh.seek(offset)
+        if offset != size - 8 or fh.read(8) != _MCAP_MAGIC:
+            raise _bad(path, "is truncated: it does not end with the MCAP magic")
+
+
+def _check_chunk(path: Path, fh: Any, offset: int, length: int, budget: list[int]) -> None:
+    head = fh.read(min(length, 1 << 16))
+    try:
+        uncompressed = struct.unpack_from("<Q", head, 16)[0]
+        name_length = struct.unpack_from("<I", head, 28)[0]
+        compression = head[32:32 + name_length].decode("ascii")
+        packed = struct.unpack_from("<Q", head, 32 + name_length)[0]
+        frame = head[40 + name_length:]
+    except (struct.error, UnicodeDecodeError) as err:
+        raise _bad(path, f"is corrupt: the chunk at byte {offset} has an unreadable header") from err
+    declared = uncompressed
+    if compression and uncompressed > max(packed, 1) * MAX_RATIO and uncompressed > 1 << 20:
+        raise _bad(path, f"the chunk at byte {offset} would decompress {packed} bytes to {uncompressed} "
+                         f"(ratio over {MAX_RATIO:g}): refused as a decompression bomb")
+    if compression in ("zstd", "lz4"):
+        declared = _frame_size(compression, frame)
+        if declared != uncompressed:
+            raise _bad(path, f"the {compression} chunk at byte {offset} declares {uncompressed} bytes but its frame "
+                             f"{'declares ' + str(declared) if declared is not None else 'declares no size'}")
+    if declared > budget[0]:
+        raise _bad(path, f"the chunk at byte {offset} decompresses to {declared} bytes, over what is left of the "
+                         "limit (max_bytes= raises it)")
+    budget[0] -= declared
+
+
+def _frame_size(compression: str, frame: bytes) -> int | None:
+    """[bytes] the compressed frame at the start of ``frame`` says it decompresses to, or None."""
+    try:
+        if compression == "zstd":
+            try:
+                from compression import zstd  # Python 3.14
+            except ImportError:
+                from backports import zstd  # what rosbags uses before 3.14
+            return zstd.get_frame_info(frame).decompressed_size
+        import lz4.frame
+
+        size = lz4.frame.get_frame_info(frame).get("content_size", 0)
+        return int(size) if size else None
+    except (ValueError, RuntimeError, TypeError, AttributeError):  # the libraries' "not a frame"
+        return None
+
+
 # The errors rosbags (and the struct and zstd/lz4 decoding under it) raises on a corrupt or
 # truncated bag; each is turned into the library's error naming the bag.
 def _reader_errors() -> tuple[type[BaseException], ...]:
@@ -158,6 +238,10 @@ def _opened(path: str | os.PathLike, max_bytes: int | None, max_messages: int | 
     size = _size(path)
     if size > limit:
         raise _bad(path, f"the bag is {size} bytes, over the limit of {limit} bytes (max_bytes= raises it)")
+    budget = [limit]
+    for storage in sorted(path.glob("*.mcap")) if path.is_dir() else [path]:
+        if storage.suffix.lower() == SUFFIX and storage.is_file():
+            _check_mcap(storage, budget)
     errors = _reader_errors()
     try:
         reader = rb.highlevel.AnyReader([path], default_typestore=_typestore())
