@@ -13,11 +13,12 @@ EPOCH_NS = 1_766_000_000_000_000_000
 
 def write_joint_states(path: Path, stamps_ns, names, position, velocity=None, effort=None, *,
                        topic: str = "/joint_states", storage: str = "mcap", received_ns=None,
-                       msgtype: str = "sensor_msgs/msg/JointState") -> Path:
+                       msgtype: str = "sensor_msgs/msg/JointState", zstd: bool = False) -> Path:
     """A rosbag2 folder at ``path`` with one JointState message per row (``names`` a list
     per message or one list for all; ``velocity``/``effort`` None for empty arrays).
-    Returns the folder (its storage file is ``path / (path.name + '.mcap')`` for MCAP)."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    ``zstd`` compresses the MCAP chunks. Returns the folder (its storage file is
+    ``path / (path.name + '.mcap')`` for MCAP)."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -28,7 +29,10 @@ def write_joint_states(path: Path, stamps_ns, names, position, velocity=None, ef
     n = len(stamps_ns)
     per_message = names if names and isinstance(names[0], (list, tuple)) else [names] * n
     empty = np.zeros(0)
-    with Writer(path, version=8, storage_plugin=plugin) as writer:
+    writer = Writer(path, version=8, storage_plugin=plugin)
+    if zstd:
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    with writer:
         conn = writer.add_connection(topic, msgtype, typestore=ts)
         for i in range(n):
             ns = int(stamps_ns[i])

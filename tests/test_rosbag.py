@@ -255,6 +255,16 @@ def test_bounded_reading_refuses_a_bag_over_its_limits(tmp_path):
         Recording.load(bag, max_bytes=100)
 
 
+def test_zstd_chunks_are_read_and_count_decompressed_against_the_limit(tmp_path):
+    t = np.arange(2000) * 1e-3
+    bag = write_joint_states(tmp_path / "robot", _stamps(t), list(NAMES), _sine(t), zstd=True)
+    assert np.array_equal(Recording.load(bag).q, _sine(t))
+    packed = mcap_file(bag).stat().st_size
+    with pytest.raises(TrajectoryFileError, match=r"robot\.mcap: the chunk at byte \d+ decompresses to \d+ bytes, over "
+                                                  "what is left of the limit"):
+        Recording.load(bag, max_bytes=packed * 2)
+
+
 def test_not_a_bag(tmp_path):
     with pytest.raises(TrajectoryFileError, match="no such bag"):
         Recording.load(tmp_path / "missing.mcap")
