@@ -110,6 +110,26 @@ def test_a_driver_bag_identifies_from_the_cli(driver_bag, tmp_path, capsys):
     assert arm.damping.tolist() == pytest.approx([0.2, 0.1], rel=1e-4)
 
 
+def test_a_driver_bag_as_a_trajectory_keeps_the_energy_ledger(driver_bag, true_arm):
+    """Filtered velocities, the model's energies and the trapezoidal work of the recorded
+    torques balance (a conservation law the samples know nothing of)."""
+    rec, _ = _load(driver_bag, joints=NAMES)
+    run = rec.as_trajectory(true_arm)
+    assert run.metadata.method == "recorded" and run.metadata.has_torque
+    assert "velocities and accelerations from a Savitzky-Golay" in run.message
+    assert run.energy_drift() < 1e-4
+    broken = rec.as_trajectory(true_arm.replace(damping={"joint1": 0.0}))
+    assert broken.energy_drift() > 100 * run.energy_drift()  # the ledger sees a damping that is not there
+
+
+def test_view_plays_a_driver_bag_with_its_arm(driver_bag, tmp_path, capsys):
+    page = tmp_path / "robot.html"
+    assert main(["view", str(driver_bag), "--source", "paper", "--html", str(page)]) == 0
+    assert page.stat().st_size > 0 and "1501 samples" in capsys.readouterr().out
+    assert main(["view", str(driver_bag), "--html", str(page)]) == 1
+    assert "a robot's bag carries no arm; give the one it recorded with --source" in capsys.readouterr().err
+
+
 def _sine(t):
     return np.column_stack([0.4 * np.sin(2 * np.pi * 0.7 * t), 0.3 * np.cos(2 * np.pi * 1.1 * t)])
 

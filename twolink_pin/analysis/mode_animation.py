@@ -10,8 +10,6 @@ simulation: ``tau`` is the constant holding torque, and ``dissipated`` and
 
 from __future__ import annotations
 
-from dataclasses import asdict
-
 import numpy as np
 
 from ..checks import positive
@@ -69,12 +67,8 @@ def mode_trajectory(arm: Arm, analysis: ModalAnalysis, *, amplitude: float = 0.3
     energies = [arm.energy(qi, vi) for qi, vi in zip(q, v)]
     kinetic, gravity, spring = (np.array([getattr(e, name) for e in energies]) for name in ("kinetic", "gravity",
                                                                                              "spring"))
-    metadata = TrajectoryMetadata(
-        joint_names=arm.joint_names, urdf=arm.urdf, source=arm.source,
-        parameters=None if arm.parameters is None else asdict(arm.parameters),
-        stiffness=tuple(float(x) for x in arm.stiffness), rest_angles=tuple(float(x) for x in arm.rest_angles),
-        damping=tuple(float(x) for x in arm.damping), gravity=arm.gravity, method="mode shapes",
-        rtol=0.0, atol=0.0, has_torque=bool(np.any(analysis.tau != 0)),
+    metadata = TrajectoryMetadata.of_arm(
+        arm, "mode shapes", has_torque=bool(np.any(analysis.tau != 0)),
         extra={"kind": "mode animation", "q": analysis.q.tolist(), "amplitude": amplitude,
                "display_period": display_period, "segments": segments},
     )

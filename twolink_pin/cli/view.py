@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 
 from ..errors import StateError
 from ._common import stop_on_signals
@@ -19,15 +20,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "view",
         help="show a saved trajectory in the browser (meshcat), live or as one offline HTML page",
         description=(
-            "Play RUN (a trajectory saved as .npz or .csv) in a meshcat scene: an embedded server on "
+            "Play RUN (a trajectory saved as .npz, .csv or .mcap, or a robot's ROS 2 bag of JointState with "
+            "--source) in a meshcat scene: an embedded server on "
             "127.0.0.1 (its URL is printed; playback starts when a browser connects) or a running one "
             "(--zmq-url). With --html, write one self-contained offline page instead (the 3D view with "
             "its play/scrub controls and the angle, velocity and energy plots beside it)."
         ),
     )
-    parser.add_argument("run", metavar="RUN", help="saved trajectory (.npz or .csv)")
+    parser.add_argument("run", metavar="RUN", help="saved trajectory (.npz, .csv or .mcap) or a robot's ROS 2 bag")
     parser.add_argument("--source", metavar="SOURCE", default=None,
-                        help="draw this arm (URDF path, 'erd:NAME', 'paper[:READING]') instead of the one in RUN")
+                        help="draw this arm (URDF path, 'erd:NAME', 'paper[:READING]') instead of the one in RUN "
+                             "(needed for a robot's bag, which carries no arm)")
+    parser.add_argument("--topic", default=None, metavar="TOPIC",
+                        help="the JointState topic of a robot's ROS 2 bag (default /joint_states)")
     parser.add_argument("--speed", type=float, default=None, metavar="X", help="playback speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", help="replay forever (Ctrl-C or SIGTERM stops)")
     parser.add_argument("--html", metavar="OUT.html", default=None, help="write an offline HTML page and exit")
@@ -87,12 +92,26 @@ def check_options(args: argparse.Namespace) -> None:
 @stop_on_signals()
 def run(args: argparse.Namespace) -> int:
     """Show a saved run in the browser (live, until stopped) or write it as one HTML page; exit status 0."""
+    from ..errors import RecordingWarning, TrajectoryFileError
+    from ..identify import Recording
+    from ..simulation import rosbag_io
     from ..simulation.trajectory import Trajectory
     from ..urdf_io.loading import load_arm
     from ._common import resolve_source
 
     check_options(args)
-    if args.source is not None:
+    if rosbag_io.is_bag(args.run) and (args.topic is not None or not rosbag_io.has_run_header(args.run)):
+        if args.source is None:
+            raise TrajectoryFileError(f"{args.run}: a robot's bag carries no arm; give the one it recorded with "
+                                      "--source (a URDF path, 'erd:NAME' or 'paper')", path=str(args.run))
+        arm = load_arm(resolve_source(args.source))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RecordingWarning)
+            recording = Recording.load(args.run, topic=args.topic or rosbag_io.TOPIC, joints=arm.joint_names)
+        for w in caught:
+            print(f"warning: {w.message}")
+        trajectory = recording.as_trajectory(arm)
+    elif args.source is not None:
         arm = load_arm(resolve_source(args.source))
         trajectory = Trajectory.load(args.run, arm)
     else:

@@ -21,14 +21,17 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import scipy.integrate
 from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, integer, positive
 from ..errors import RecordingWarning, StateError, TrajectoryFileError
+from ..model.arm import Arm
+from ..model.energy import Energy
 from ..simulation import rosbag_io
-from ..simulation.trajectory import Trajectory
+from ..simulation.trajectory import Trajectory, TrajectoryMetadata
 from ..simulation.trajectory_io import FORMAT
-from .filtering import even_samples
+from .filtering import DEFAULT_CUTOFF_HZ, even_samples, sample_rate, savitzky_golay
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3
@@ -152,6 +155,36 @@ class Recording:
     def without_derivatives(self) -> Recording:
         """A copy without exact velocities and accelerations (they are then filtered from ``q``)."""
         return replace(self, v=None, a=None)
+
+    def as_trajectory(self, arm: Arm, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> Trajectory:
+        """The log as a :class:`Trajectory` of ``arm`` (its joints, in its order), to view or save.
+
+        Angles and torques (zeros when none were recorded) as recorded; velocities and
+        accelerations as recorded or else from the Savitzky-Golay filter (its ends
+        included); the energies from ``arm``'s model at those states, the damping's
+        dissipation and the torque's work by the trapezoidal rule.  The metadata's method
+        is ``"recorded"`` and its message says what was computed.
+        """
+        rec = self.columns(arm.joint_names)
+        if rec.v is not None and rec.a is not None:
+            v, a, how = rec.v, rec.a, "recorded velocities and accelerations"
+        else:
+            sg = savitzky_golay(sample_rate(rec.t), cutoff_hz)
+            _, v, a = sg.derivatives(rec.q)
+            how = f"velocities and accelerations from a {sg.describe()}"
+        tau = np.zeros_like(rec.q) if rec.tau is None else rec.tau
+        energies = [arm.energy(qi, vi) for qi, vi in zip(rec.q, v)]
+        kinetic, gravity, spring = (np.array([getattr(e, n) for e in energies]) for n in ("kinetic", "gravity",
+                                                                                          "spring"))
+        power = {"dissipated": np.sum(arm.damping * v**2, axis=1), "input_work": np.sum(tau * v, axis=1)}
+        work = {k: scipy.integrate.cumulative_trapezoid(p, rec.t, initial=0.0) for k, p in power.items()}
+        return Trajectory(
+            t=rec.t, q=rec.q, v=v, a=a, tau=tau, energy=Energy(kinetic, gravity, spring, kinetic + gravity + spring),
+            dissipated=work["dissipated"], input_work=work["input_work"], success=True,
+            message=f"recorded motion ({rec.source}); {how}; energies from the model of {arm.source}", nfev=0,
+            metadata=TrajectoryMetadata.of_arm(arm, "recorded", has_torque=rec.tau is not None,
+                                               extra={"recording": rec.source}),
+        )
 
     @classmethod
     def from_trajectory(cls, trajectory: Trajectory, *, source: str = "trajectory") -> Recording:

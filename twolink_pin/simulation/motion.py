@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -420,20 +419,7 @@ def _right_hand_side(arm: Arm, torque: TorqueFunction | None) -> Callable[[float
 def _metadata(
     arm: Arm, method_name: str, rtol: float, atol: float, torque: TorqueFunction | None
 ) -> TrajectoryMetadata:
-    return TrajectoryMetadata(
-        joint_names=arm.joint_names,
-        urdf=arm.urdf,
-        source=arm.source,
-        parameters=None if arm.parameters is None else asdict(arm.parameters),
-        stiffness=tuple(float(x) for x in arm.stiffness),
-        rest_angles=tuple(float(x) for x in arm.rest_angles),
-        damping=tuple(float(x) for x in arm.damping),
-        gravity=arm.gravity,
-        method=method_name,
-        rtol=float(rtol),
-        atol=float(atol),
-        has_torque=torque is not None,
-    )
+    return TrajectoryMetadata.of_arm(arm, method_name, rtol=rtol, atol=atol, has_torque=torque is not None)
 
 
 def _stopped(bad: _NonFiniteError, partial: Trajectory | None) -> SimulationError:

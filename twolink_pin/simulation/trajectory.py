@@ -75,6 +75,19 @@ class TrajectoryMetadata:
         }
 
     @classmethod
+    def of_arm(cls, arm: Arm, method: str, *, rtol: float = 0.0, atol: float = 0.0, has_torque: bool = False,
+               extra: dict[str, Any] | None = None) -> TrajectoryMetadata:
+        """The metadata of a motion of ``arm`` made by ``method`` (its description, springs,
+        damping and gravity as they are now)."""
+        return cls(
+            joint_names=arm.joint_names, urdf=arm.urdf, source=arm.source,
+            parameters=None if arm.parameters is None else dataclasses.asdict(arm.parameters),
+            stiffness=tuple(float(x) for x in arm.stiffness), rest_angles=tuple(float(x) for x in arm.rest_angles),
+            damping=tuple(float(x) for x in arm.damping), gravity=arm.gravity, method=method, rtol=float(rtol),
+            atol=float(atol), has_torque=bool(has_torque), extra=dict(extra or {}),
+        )
+
+    @classmethod
     def from_dict(cls, raw: dict[str, Any], path: str | os.PathLike = "trajectory") -> TrajectoryMetadata:
         """The inverse of :meth:`to_dict`, checking every field (``raw`` is untrusted).
 
