@@ -17,10 +17,10 @@ pytest.importorskip("rosbags")
 
 from tests.ros_bags import EPOCH_NS, driver_order, mcap_file, write_joint_states  # noqa: E402
 from twolink_pin import Spring, Trajectory, TwoLinkParameters, load_arm, simulate  # noqa: E402
-from twolink_pin.reference import closed_form as cf  # noqa: E402
 from twolink_pin.cli import main  # noqa: E402
 from twolink_pin.errors import DependencyError, RecordingWarning, StateError, TrajectoryFileError  # noqa: E402
 from twolink_pin.identify import Recording, excitation_motion, identify  # noqa: E402
+from twolink_pin.reference import closed_form as cf  # noqa: E402
 
 NAMES = ("joint1", "joint2")
 

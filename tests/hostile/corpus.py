@@ -63,6 +63,7 @@ CLASSES: dict[int, str] = {
     19: "sweep CLI: options checked late, bad points, huge grids",
     20: "other CLI: overflow, huge pose sets, output folders",
     21: "interop: undeclared world link",
+    22: "ROS 2 bags: missing topic, other types, ragged arrays, stamps, corrupt or huge MCAP",
 }
 
 OUTCOMES = ("clear", "unclear", "traceback", "hang", "crash", "silent", "leftover")

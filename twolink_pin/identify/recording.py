@@ -37,20 +37,21 @@ from .filtering import DEFAULT_CUTOFF_HZ, even_samples, sample_rate, savitzky_go
 MIN_SAMPLES = 3
 
 
-def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str]) -> FloatArray:
-    """An ``(n, nv)`` finite float array; the error names the joint and the sample."""
+def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str], source: str) -> FloatArray:
+    """An ``(n, nv)`` finite float array; the error names the source, the joint and the sample."""
     nv = len(joint_names)
     try:
         arr = np.array(x, dtype=float)
     except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be an ({n}, {nv}) array of numbers", name=name) from err
+        raise StateError(f"{source}: {name} must be an ({n}, {nv}) array of numbers", name=name) from err
     if arr.shape != (n, nv):
-        raise StateError(f"{name} must have shape ({n}, {nv}) (one column per joint: {', '.join(joint_names)}), "
-                         f"got shape {arr.shape}", name=name, expected=f"shape ({n}, {nv})", value=arr.shape)
+        raise StateError(f"{source}: {name} must have shape ({n}, {nv}) (one column per joint: "
+                         f"{', '.join(joint_names)}), got shape {arr.shape}", name=name,
+                         expected=f"shape ({n}, {nv})", value=arr.shape)
     bad = np.argwhere(~np.isfinite(arr))
     if bad.size:
         i, j = (int(x) for x in bad[0])
-        raise StateError(f"{name}[{joint_names[j]}] is not finite at sample {i} ({arr[i, j]!r}); "
+        raise StateError(f"{source}: {name}[{joint_names[j]}] is not finite at sample {i} ({arr[i, j]!r}); "
                          f"{len(bad)} non-finite entries in all", name=f"{name}[{joint_names[j]}]",
                          expected="finite values", value=float(arr[i, j]))
     arr.setflags(write=False)
@@ -101,10 +102,10 @@ class Recording:
                              value=float(t[i + 1]))
         t.setflags(write=False)
         object.__setattr__(self, "t", t)
-        object.__setattr__(self, "q", _matrix(self.q, "q", t.size, names))
+        object.__setattr__(self, "q", _matrix(self.q, "q", t.size, names, self.source))
         for name in ("tau", "v", "a"):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _matrix(getattr(self, name), name, t.size, names))
+                object.__setattr__(self, name, _matrix(getattr(self, name), name, t.size, names, self.source))
         if (self.v is None) != (self.a is None):
             raise StateError(f"{self.source}: give both exact velocities and accelerations, or neither", name="v")
 
