@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: A robot's clock: stamps near 2026 in ns since the epoch (float seconds there would lose 0.2 us).
+#: A robot's clock: stamps from 2025-12-17 in ns since the epoch (float seconds there would lose 0.2 us).
 EPOCH_NS = 1_766_000_000_000_000_000
 
 
