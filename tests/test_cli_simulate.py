@@ -43,7 +43,7 @@ def test_springs_damping_gravity_and_solver_reach_the_run(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["paper", "--out", "{tmp}/run.txt"], "expected a .npz or .csv file name"),
+        (["paper", "--out", "{tmp}/run.txt"], "expected a .npz, .csv or .mcap file name"),
         (["paper", "--q0", "1", "--out", "{tmp}/r.npz"], "--q0 needs 2 comma-separated values"),
         (["paper", "--v0", "1,x", "--out", "{tmp}/r.npz"], "--v0: 'x' is not a number"),
         (["paper", "--method", "Euler", "--out", "{tmp}/r.npz"], "unknown method 'Euler'"),

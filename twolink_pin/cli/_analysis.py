@@ -32,7 +32,7 @@ MOTION_HELP = (
     "the motion: 'quintic:FROM:TO:DURATION' (rest-to-rest move, e.g. quintic:0,0:pi/2,0:2), "
     "'sine:CENTRE:AMPLITUDE:FREQ_HZ:DURATION' (e.g. sine:pi/2,0:0.5,0.5:0.5:4), "
     "'poses:LO:HI:N[,LO:HI:N...]' (a grid of poses to hold, one LO:HI:N per joint), or "
-    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz or .csv). Angles [rad]; 'pi' is allowed"
+    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz, .csv or .mcap). Angles [rad]; 'pi' is allowed"
 )
 
 

@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SOURCE under joint PD with gravity and spring compensation, computed torque along a "
             "reference motion, or LQR about a held pose, with optional per-joint torque limits; print the "
-            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz or .csv) "
+            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz, .csv or .mcap) "
             "for 'twolink view'. Defaults: q_ref upright (pi/2, 0) for a two-joint arm (else zeros), start "
             "0.2 rad below it on every joint, 5 s."
         ),

@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="integrate a motion from an initial state, print its summary and save it",
         description=(
             "Simulate SOURCE (a URDF path, 'erd:NAME', or 'paper[:READING]') from (q0, v0) and save the "
-            "run as .npz or .csv. Defaults: the paper's run (q0 = pi/3, pi/4 for a two-joint arm, "
+            "run as .npz, .csv or .mcap (a ROS 2 bag). Defaults: the paper's run (q0 = pi/3, pi/4 for a two-joint arm, "
             "else zeros; v0 = 0; 10 s; 921 samples)."
         ),
     )

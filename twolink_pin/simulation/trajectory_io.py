@@ -234,7 +234,8 @@ def _suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise TrajectoryFileError(
-            f"{path}: unknown trajectory format {suffix or '(no suffix)'!r}; expected .npz or .csv", path=str(path)
+            f"{path}: unknown trajectory format {suffix or '(no suffix)'!r}; expected .npz, .csv or .mcap (ROS 2 bag)",
+            path=str(path),
         )
     return suffix
 
