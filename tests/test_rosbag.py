@@ -377,6 +377,16 @@ def test_simulate_and_control_write_mcap_from_the_cli(tmp_path, capsys):
     assert list(tmp_path.iterdir()) and not [p for p in tmp_path.iterdir() if "partial" in p.name]
 
 
+def test_optimal_writes_mcap_from_the_cli(tmp_path, capsys):
+    pytest.importorskip("crocoddyl")
+    out = tmp_path / "move.mcap"
+    assert main(["optimal", "paper", "--task", "move:0,0:1,-0.5:1", "--springs", "none,designed", "--knots", "25",
+                 "--max-iterations", "60", "--out", str(out)]) == 0
+    run = Trajectory.load(out)
+    assert run.metadata.extra["optimal"]["label"] == "designed"  # nested metadata comes back
+    np.testing.assert_allclose(run.q[-1], [1.0, -0.5], atol=1e-3)
+
+
 def test_a_robot_log_is_no_run(driver_bag):
     with pytest.raises(TrajectoryFileError, match=r"0 messages on /twolink/trajectory, not the one header of a run"):
         Trajectory.load(driver_bag)
