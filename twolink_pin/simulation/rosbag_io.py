@@ -287,8 +287,8 @@ class JointStates(NamedTuple):
     """One topic of joint states, as recorded.
 
     Attributes:
-        stamps: Times [ns] (``int64``, the stamps as recorded, not shifted), ``(N,)``, non-decreasing
-            is refused: strictly increasing once duplicates are dropped.
+        stamps: Times [ns] (``int64``, as recorded, not shifted), ``(N,)``, strictly increasing
+            (repeated messages dropped).
         joint_names: The joints, in the order of the columns.
         position: [rad] or [m], ``(N, nv)``.
         velocity: [rad/s], ``(N, nv)``, or None when not recorded.
