@@ -45,7 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--goal-tolerance", default=None, metavar="RAD[,RAD_PER_S]",
                         help="the largest joint error, angle [rad] and velocity [rad/s], a solve may end with and be "
                              "solved (default 2e-3,1e-2; one number for both)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="the least-effort motion, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE",
+                        help="the least-effort motion, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 
