@@ -14,7 +14,7 @@ import math
 import warnings
 
 from twolink_pin import Arm, Spring, TwoLinkParameters, load_arm
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 
 def chain_urdf(n: int, *, link_length: float = 0.15, mass: float = 1.0) -> str:

@@ -19,9 +19,9 @@ from twolink_pin.analysis import (
     quintic,
 )
 from twolink_pin.analysis.mode_animation import mode_trajectory
-from twolink_pin.analysis.report import spring_arm_section
 from twolink_pin.cli import main
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.spring_analysis import spring_arm_section
 
 SPRINGS = ["--spring", "joint1=40:1.5707963267948966", "--spring", "joint2=15:0"]
 PAPER = TwoLinkParameters.paper()

@@ -18,7 +18,7 @@ from twolink_pin.analysis import (
 )
 from twolink_pin.model.parameters import Spring
 from twolink_pin.reference import closed_form as cf
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 

@@ -18,9 +18,9 @@ from twolink_pin.analysis import (
     time_step_advice,
 )
 from twolink_pin.model.parameters import Spring
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 from twolink_pin.simulation.motion import simulate
 from twolink_pin.simulation.time_step import rk4_amplification
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 

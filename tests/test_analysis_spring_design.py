@@ -10,7 +10,7 @@ import pytest
 from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm
 from twolink_pin.analysis import design_springs, pose_grid, quintic, sinusoid
 from twolink_pin.reference import closed_form as cf
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 PAPER = TwoLinkParameters.paper()
 
@@ -69,7 +69,8 @@ def test_active_bounds_match_a_bounded_grid_search():
 
 def test_savings_are_reported_against_no_springs_and_the_paper_springs():
     arm = load_arm(PAPER, springs=PAPER_SPRINGS)
-    design = design_springs(arm, MOTIONS["quintic"]())
+    design = design_springs(arm, MOTIONS["quintic"](), references={"paper springs": PAPER_SPRINGS})
+    assert list(design.references) == ["no springs", "paper springs"]  # the arm's springs are the paper's
     none = design.references["no springs"]
     paper = design.references["paper springs"]
     assert design.saving("no springs") == pytest.approx(1 - design.optimal.rms_total / none.rms_total)

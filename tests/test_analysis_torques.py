@@ -18,8 +18,8 @@ from twolink_pin.analysis import (
 )
 from twolink_pin.analysis.torques import positive_part_integral
 from twolink_pin.reference import closed_form as cf
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 from twolink_pin.simulation.motion import simulate
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
 
 PAPER = TwoLinkParameters.paper()
 

@@ -8,7 +8,7 @@ import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
 from twolink_pin.reference import closed_form as cf
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 
 from .conftest import random_parameters, random_springs
 

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from twolink_pin.cli import main
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 
 
 def test_info_prints_joints_springs_and_static_torque(capsys) -> None:

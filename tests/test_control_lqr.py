@@ -9,7 +9,7 @@ import pytest
 
 from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm, simulate
 from twolink_pin.control import LQR, region_of_attraction, simulate_closed_loop_batch
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 UPRIGHT = [math.pi / 2, 0.0]
 

@@ -1,5 +1,30 @@
-"""The package's import graph: dependencies point one way (no cycle), counting every
-import, at module level or inside a function."""
+"""The package's import graph: which package may import which, and no cycle, counting every
+import -- at module level, inside a function, under ``TYPE_CHECKING`` -- and
+``importlib.import_module("twolink_pin....")`` with a literal name.
+
+The layers, lowest first.  A package may import only the packages on its line (and itself):
+
+    package      may import
+    -----------  ---------------------------------------------------------------------
+    root         -                          (errors, checks, numbers, _atomic)
+    resources    -                          (urdf/: the shipped URDF files)
+    model        root
+    urdf_io      root model resources
+    reference    root model urdf_io
+    simulation   root model urdf_io reference
+    api          root model urdf_io simulation   (twolink_pin/__init__.py: the public names)
+    analysis     root model urdf_io reference simulation api
+    control      root model urdf_io reference simulation api analysis
+    identify     root model urdf_io reference simulation api analysis
+    sweep        root model urdf_io reference simulation api analysis
+    reproduce    root resources model urdf_io reference simulation api analysis control identify sweep
+    viz          root model urdf_io simulation api reproduce
+    benchmarks   root model urdf_io reference simulation api sweep reproduce
+    cli          every package
+
+Nothing below ``reproduce`` imports it: the paper's numbers, readings and springs live there.
+``simulation`` imports ``reference`` for the closed form's constants and energies.
+"""
 
 from __future__ import annotations
 
@@ -52,6 +77,10 @@ def import_graph() -> dict[str, set[str]]:
                 else:
                     stem = node.module or ""
                 names = [f"{stem}.{alias.name}" for alias in node.names] + [stem]
+            elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                  and node.func.attr == "import_module" and node.args and isinstance(node.args[0], ast.Constant)
+                  and isinstance(node.args[0].value, str)):
+                names = [node.args[0].value]
             else:
                 continue
             for target in names:
@@ -60,6 +89,44 @@ def import_graph() -> dict[str, set[str]]:
                     targets.add(resolved)  # a package importing its own parent package is not a cycle
         graph[name] = targets
     return graph
+
+
+#: The root modules every layer shares.
+ROOT_MODULES = {"twolink_pin.errors", "twolink_pin.checks", "twolink_pin.numbers", "twolink_pin._atomic"}
+_BELOW_ANALYSIS = {"root", "model", "urdf_io", "reference", "simulation", "api"}
+#: Package -> the packages it may import (the table of the module docstring).
+ALLOWED: dict[str, set[str]] = {
+    "root": set(),
+    "resources": set(),
+    "model": {"root"},
+    "urdf_io": {"root", "model", "resources"},
+    "reference": {"root", "model", "urdf_io"},
+    "simulation": {"root", "model", "urdf_io", "reference"},
+    "api": {"root", "model", "urdf_io", "simulation"},
+    "analysis": _BELOW_ANALYSIS,
+    "control": _BELOW_ANALYSIS | {"analysis"},
+    "identify": _BELOW_ANALYSIS | {"analysis"},
+    "sweep": _BELOW_ANALYSIS | {"analysis"},
+    "reproduce": _BELOW_ANALYSIS | {"resources", "analysis", "control", "identify", "sweep"},
+    "viz": {"root", "model", "urdf_io", "simulation", "api", "reproduce"},
+    "benchmarks": {"root", "model", "urdf_io", "reference", "simulation", "api", "sweep", "reproduce"},
+}
+ALLOWED["cli"] = set(ALLOWED)
+
+
+def layer(module: str) -> str:
+    """The package of ``module`` in :data:`ALLOWED`: ``twolink_pin.simulation.batch.engine`` -> ``simulation``."""
+    if module == "twolink_pin":
+        return "api"
+    if module in ROOT_MODULES:
+        return "root"
+    return module.split(".")[1]
+
+
+def forbidden(graph: dict[str, set[str]]) -> list[str]:
+    """Every import ``module -> target`` between two packages that :data:`ALLOWED` does not allow."""
+    return sorted(f"{m} -> {t}" for m, targets in graph.items() for t in targets
+                  if layer(m) != layer(t) and layer(t) not in ALLOWED[layer(m)])
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -106,6 +173,29 @@ def test_the_graph_is_read():
 def test_cycles_are_found_when_there_are_some():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_every_package_is_in_the_table_and_the_docstring_shows_the_table():
+    assert {layer(m) for m in import_graph()} == set(ALLOWED)
+    rows = __doc__.split("-----------  ", 1)[1].split("\n\n", 1)[0].splitlines()[1:]
+    shown = {}
+    for row in rows:
+        name, *allowed = row.split("(", 1)[0].split()
+        shown[name] = set(ALLOWED) - {name} if allowed == ["every", "package"] else set(allowed) - {"-"}
+    assert shown == ALLOWED
+
+
+def test_only_the_allowed_edges():
+    found = forbidden(import_graph())
+    assert not found, "imports the layers do not allow:\n" + "\n".join(found)
+
+
+def test_a_forbidden_edge_is_found():
+    graph = {"twolink_pin.model.arm": {"twolink_pin.reproduce.runs", "twolink_pin.errors"},
+             "twolink_pin.identify.validation": {"twolink_pin.analysis.lyapunov"},
+             "twolink_pin.urdf_io.loading": {"twolink_pin"}}
+    assert forbidden(graph) == ["twolink_pin.model.arm -> twolink_pin.reproduce.runs",
+                                "twolink_pin.urdf_io.loading -> twolink_pin"]
 
 
 def test_no_import_cycle():

@@ -11,8 +11,8 @@ import pytest
 import twolink_pin
 from twolink_pin import ParameterError, Spring, StateError, TwoLinkParameters, load_arm
 from twolink_pin.reference import closed_form
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 from twolink_pin.sweep.grid import PointList
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 P = TwoLinkParameters.paper("slender-rod")
 

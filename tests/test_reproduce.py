@@ -14,13 +14,13 @@ import pytest
 import scipy.integrate
 
 from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, load_arm, simulate
+from twolink_pin.analysis.lyapunov import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.cli import main
 from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import report as report_section
 from twolink_pin.reproduce import reproduce
-from twolink_pin.reproduce.chaos import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
-from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
+from twolink_pin.reproduce.runs import SPRING_SETS, ZERO_REST_SPRINGS
 from twolink_pin.simulation.matlab import ode45
 
 Q0 = (math.pi / 3, math.pi / 4)
@@ -187,7 +187,7 @@ def test_variational_right_hand_side_is_the_arms_dynamics_and_jacobians(rng):
 
 def test_another_section_can_be_plugged_in(tmp_path):
     def extra(ctx):
-        return "## Extra\n", {"runs": [r.name for r in ctx.runs]}, []
+        return "## Extra\n", {"runs": [r.name for r in ctx.all_runs()]}, []
 
     out = reproduce(tmp_path, sections=[("paper_table", report_section.section), ("extra", extra)])
     doc = json.loads((tmp_path / "report.json").read_text())

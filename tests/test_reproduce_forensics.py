@@ -172,3 +172,36 @@ def test_unknown_runs_and_quantities_are_parameter_errors(tmp_path):
         Context(out_dir=tmp_path).run("nope")
     with pytest.raises(ParameterError, match="quantity must be angles, velocities or energies"):
         comparison_figure([], "torques", tmp_path / "x.png", "title")
+
+
+def test_a_section_reads_another_by_name_whatever_their_order(tmp_path):
+    from twolink_pin import ParameterError
+    from twolink_pin.reproduce.runs import Context
+
+    calls = []
+
+    def table(ctx):
+        calls.append("table")
+        return "", {"chosen_reading": "slender-rod"}, []
+
+    def later(ctx):
+        calls.append("later")
+        return "", {"reading": ctx.reading_for_extensions, "table": ctx.result("paper_table")}, []
+
+    ctx = Context(out_dir=tmp_path, sections={"later": later, "paper_table": table})
+    assert ctx.section_result("later").data == {"reading": "slender-rod", "table": {"chosen_reading": "slender-rod"}}
+    assert ctx.section_result("paper_table").data == {"chosen_reading": "slender-rod"}
+    assert calls == ["later", "table"]  # the table ran once, when the later section asked for it
+    alone = Context(out_dir=tmp_path, sections={"later": later})  # no table in this report: the default reading
+    assert alone.section_result("later").data == {"reading": "printed", "table": None}
+    with pytest.raises(ParameterError, match="no section 'figures'"):
+        alone.section_result("figures")
+
+    def first(ctx):
+        return "", {"x": ctx.result("second")}, []
+
+    def second(ctx):
+        return "", {"x": ctx.result("first")}, []
+
+    with pytest.raises(ParameterError, match="first -> second -> first need each other"):
+        Context(out_dir=tmp_path, sections={"first": first, "second": second}).section_result("first")

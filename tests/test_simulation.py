@@ -12,7 +12,7 @@ import scipy.integrate
 from tests.conftest import random_parameters, random_springs
 from twolink_pin import SimulationError, Spring, StateError, TwoLinkParameters, load_arm, simulate
 from twolink_pin.reference import closed_form
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 Q0 = (math.pi / 3, math.pi / 4)
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, Trajectory, TrajectoryFileError, TwoLinkParameters, load_arm, simulate
-from twolink_pin.urdf_io.shipped import paper_urdf, shipped_urdf_path
+from twolink_pin.reproduce.shipped import paper_urdf, shipped_urdf_path
 
 FIELDS = ("t", "q", "v", "a", "tau", "dissipated", "input_work")
 

@@ -12,8 +12,8 @@ import pytest
 
 from twolink_pin import ParameterError, Spring, TwoLinkParameters, URDFWarning, load_arm
 from twolink_pin.reference import closed_form as cf
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS, SHIPPED, shipped_urdf_path
 from twolink_pin.urdf_io.loading import example_robot_data_dir, example_robot_names
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS, SHIPPED, shipped_urdf_path
 from twolink_pin.urdf_io.writer import twolink_urdf
 
 from .conftest import random_parameters

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from twolink_pin import load_arm, simulate
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 from twolink_pin.viz import export_html
 from twolink_pin.viz.browser import Browser, find_chromium
 

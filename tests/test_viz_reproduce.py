@@ -12,11 +12,11 @@ from twolink_pin.viz import reproduce_views
 
 def test_views_section_writes_one_page_per_run(tmp_path) -> None:
     ctx = Context(out_dir=tmp_path)
-    for name, springs in (("free", None), ("sprung", [Spring(40.0, np.pi / 2), Spring(15.0)])):
+    for name, kind, springs in (("free", "free", None), ("sprung", "springs", [Spring(40.0, np.pi / 2), Spring(15.0)])):
         arm = load_arm(TwoLinkParameters.paper("slender-rod"), springs=springs)
         traj = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 1.0, samples=51)
         ctx.runs.append(Run(name=name, label=f"label {name}", arm=arm, trajectory=traj, reading="slender-rod",
-                            kind="x"))
+                            kind=kind))  # runs the context holds already: the section makes none
     markdown, data, files = reproduce_views.section(ctx)
     assert [p.name for p in files] == ["view_free.html", "view_sprung.html"]
     for page, path in zip(data["pages"], files, strict=True):

@@ -18,7 +18,7 @@ def section(ctx: Context) -> SectionResult:
     rows = []
     files = []
     data: dict[str, Any] = {"pages": []}
-    for run in ctx.runs:
+    for run in ctx.all_runs():
         path = ctx.out_dir / f"view_{run.name}.html"
         size = export_html(run.arm, run.trajectory, path, title=f"twolink-pin: {run.label}")
         files.append(path)

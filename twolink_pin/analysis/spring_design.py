@@ -32,6 +32,7 @@ import numpy as np
 import scipy.optimize
 
 from ..checks import FloatArray
+from ..errors import ParameterError
 from ..model.arm import Arm
 from ..model.parameters import Spring
 from ._checks import BoundsArg, interval_bounds
@@ -51,8 +52,8 @@ class SpringDesign:
     Attributes:
         springs: The optimal :class:`Spring` per joint (``stiffness == 0``: no spring).
         optimal: Torque profile with the optimal springs.
-        references: Torque profiles to compare with, by label: ``"no springs"`` always,
-            ``"paper springs"`` for a two-joint arm, ``"arm's springs"`` when the arm has any.
+        references: Torque profiles to compare with, by label: ``"no springs"`` always, then the
+            ``references`` given, then ``"arm's springs"`` when the arm has others.
         stiffness_bounds: ``(nv, 2)`` [N m/rad] used.
         rest_angle_bounds: ``(nv, 2)`` [rad] used.
         at_bound: Per joint, which bounds are active (``"k_lo"``, ``"k_hi"``, ``"q0_lo"``, ``"q0_hi"``).
@@ -154,16 +155,15 @@ def design_springs(
         stiffness_bounds: ``(lo, hi)`` [N m/rad] for every joint, one pair per joint, or
             a mapping joint -> pair; ``None`` entries are unbounded. Default ``[0, inf)``.
         rest_angle_bounds: ``(lo, hi)`` [rad], same forms; default ``(-2 pi, 2 pi)``.
-        references: Extra spring sets to compare with, by label. ``"no springs"``,
-            ``"paper springs"`` (:data:`~twolink_pin.urdf_io.shipped.PAPER_SPRINGS`, two-joint
-            arms) and ``"arm's springs"`` (when it has any) are always added.
+        references: Spring sets to compare with, by label (e.g. the paper's, which the
+            reproduction and ``twolink design-springs`` pass as ``"paper springs"``).
+            ``"no springs"`` comes first, and ``"arm's springs"`` last when the arm has
+            springs other than these.
 
     Raises:
         StateError: the motion's joint count differs from the arm's.
         ParameterError: a lower bound above its upper bound, or a negative stiffness bound.
     """
-    from ..urdf_io.shipped import PAPER_SPRINGS
-
     motion.check_arm(arm)
     kb = interval_bounds(arm, stiffness_bounds, "stiffness_bounds", lower_limit=0.0, unit=" N m/rad")
     qb = interval_bounds(arm, rest_angle_bounds, "rest_angle_bounds", unit=" rad")
@@ -188,16 +188,13 @@ def design_springs(
         return profile_from_torque(motion, base + k * (motion.q - q0), label)
 
     refs: dict[str, TorqueProfile] = {"no springs": profile_from_torque(motion, base, "no springs")}
-    if arm.nv == 2:
-        refs["paper springs"] = with_springs(PAPER_SPRINGS, "paper springs")
-    if np.any(arm.stiffness > 0) and tuple(arm.springs) != tuple(PAPER_SPRINGS[: arm.nv]):
-        refs["arm's springs"] = with_springs(arm.springs, "arm's springs")
-    for label, set_ in (references or {}).items():
+    given = dict(references or {})
+    for label, set_ in given.items():
         if len(set_) != arm.nv:
-            from ..errors import ParameterError
-
             raise ParameterError(f"reference springs {label!r} give {len(set_)} springs for {arm.nv} joints",
                                  name="references", value=label)
         refs[label] = with_springs(set_, label)
+    if np.any(arm.stiffness > 0) and all(tuple(arm.springs) != tuple(s) for s in given.values()):
+        refs["arm's springs"] = with_springs(arm.springs, "arm's springs")
     return SpringDesign(springs=tuple(springs), optimal=with_springs(springs, "optimal springs"), references=refs,
                         stiffness_bounds=kb, rest_angle_bounds=qb, at_bound=tuple(flags))

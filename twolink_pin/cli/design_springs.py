@@ -44,12 +44,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the optimal springs and the torques they save (--plot, --json also write them); exit status 0."""
     from ..analysis import design_springs
+    from ..reproduce.shipped import PAPER_SPRINGS
 
     check_output_folders(args.json, args.plot)
     arm = load(args)
     motion = parse_motion(args.motion, arm, args.samples, max_samples=args.max_samples)
     design = design_springs(arm, motion, stiffness_bounds=intervals(args.k_bounds, "--k-bounds", arm.nv),
-                            rest_angle_bounds=intervals(args.q0_bounds, "--q0-bounds", arm.nv))
+                            rest_angle_bounds=intervals(args.q0_bounds, "--q0-bounds", arm.nv),
+                            references={"paper springs": PAPER_SPRINGS} if arm.nv == 2 else None)
     lines = arm_header(arm)
     lines.append(f"motion   {motion.description} ({len(motion)} samples)")
     header = (f"{'joint':<20} {'k [N m/rad]':>12} {'q0 [rad]':>10} {'q0 [deg]':>9}  {'k bounds':<18} "

@@ -29,7 +29,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="move:Q_START:Q_END:T (rest to rest, angles comma separated [rad], pi allowed) or "
                              "swing-up:T (hanging q1 = -pi/2 to upright q1 = pi/2)")
     parser.add_argument("--springs", default="none,paper,designed", metavar="SET[,SET...]",
-                        help="spring sets to compare: none, paper, designed, arm (default none,paper,designed)")
+                        help="spring sets to compare: none, paper (k = 40, 15 N m/rad, q0 = pi/2, 0; two joints), "
+                             "designed, arm (default none,paper,designed)")
     parser.add_argument("--codesign", action="store_true", help="also co-design springs and motion")
     parser.add_argument("--knots", type=int, default=None, metavar="N", help="RK4 steps (default 50 per second)")
     parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
@@ -45,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
+    from ..reproduce.shipped import PAPER_SPRINGS
 
     out = run_output(args.out)
     require_crocoddyl()
@@ -52,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     task = parse_task(args.task, arm.nv)
     choices = [c.strip() for c in args.springs.split(",") if c.strip()]
     limit = None if args.torque_limit is None else vector(args.torque_limit, "--torque-limit", arm.nv)
-    comparison = compare_springs(arm, task, choices=choices, codesign=args.codesign, torque_limit=limit,
+    comparison = compare_springs(arm, task, choices=choices, named={"paper": PAPER_SPRINGS},
+                                 codesign=args.codesign, torque_limit=limit,
                                  knots=args.knots, max_iterations=args.max_iterations,
                                  progress=lambda message: print(message, file=sys.stderr))
     lines = arm_header(arm)

@@ -4,7 +4,7 @@ held-out part of the log and compare its angles with the recorded ones.
 The horizon is the first time the largest joint-angle error exceeds a tolerance
 (default the reproduction's 0.1 rad).  For a chaotic free motion no model predicts
 further than the Lyapunov horizon :math:`t_h = \ln(\Delta / \delta_0) / \lambda` of
-:mod:`twolink_pin.reproduce.chaos`, with :math:`\delta_0` the error of the initial state
+:mod:`twolink_pin.analysis.lyapunov`, with :math:`\delta_0` the error of the initial state
 (here the filter's angle-noise estimate) and :math:`\lambda` the largest Lyapunov
 exponent of the identified arm from that state: a short horizon there is the motion's,
 not the identification's.
@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.interpolate
 
+from ..analysis.lyapunov import horizon as lyapunov_horizon
+from ..analysis.lyapunov import largest_lyapunov_exponent
 from ..checks import FloatArray, positive
 from ..model.arm import Arm
 from ..simulation.motion import simulate
@@ -116,8 +118,6 @@ def validate(arm: Arm, part: Recording, *, tolerance: float = DEFAULT_TOLERANCE,
     bound = None
     initial = max(noise, 1e-9)
     if lyapunov and part.free:
-        from ..reproduce.chaos import horizon as lyapunov_horizon  # imports matplotlib: only when asked
-        from ..reproduce.chaos import largest_lyapunov_exponent
         lam, _, _ = largest_lyapunov_exponent(arm, q0, v0, float(t[-1]))
         bound = lyapunov_horizon(lam, initial, tolerance)
     return Validation(t=part.t[start:start + n], error=error, rms_error=float(math.sqrt(np.mean(error**2))),

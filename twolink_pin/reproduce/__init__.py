@@ -1,11 +1,11 @@
 """``twolink reproduce``: the paper's Section 5 run redone, corrected and finished.
 
-:func:`reproduce` simulates the runs (the free arm under each inertia reading, then the
-spring-attached arms of the paper's future work), runs each section of
-:data:`SECTIONS` in order, and writes ``report.md``, ``report.json`` and every figure
-into one folder.  A section is ``section(ctx: Context) -> (markdown, data, files)``;
-``ctx.runs`` lists every :class:`Run` (name, arm, trajectory) for sections that show
-them, ``ctx.results`` the data of the sections before.  One module per section:
+:func:`reproduce` runs each section of :data:`SECTIONS` and writes ``report.md``,
+``report.json`` and every figure into one folder.  A section is
+``section(ctx: Context) -> (markdown, data, files)``; it asks the :class:`Context` for
+its inputs by name (``ctx.free_runs()``, ``ctx.spring_runs()``, ``ctx.chosen_reading``,
+``ctx.result("forensics")``, ...), each made once when first asked for, so the order of
+:data:`SECTIONS` is the report's order only.  One module per section:
 :mod:`.report` (the table and the reading), :mod:`.figures` (Figs. 2-4),
 :mod:`.chaos` (final angles, Lyapunov exponent), :mod:`.errata`, :mod:`.future_work`,
 :mod:`.spring_analysis` (equilibria, modes and optimal springs of the spring arm),
@@ -25,7 +25,7 @@ from ..errors import OutputPathError
 from ..model.parameters import InertiaReading
 from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
 from .forensics import verdict as forensics_verdict
-from .runs import Context, Run, Section, SectionResult, free_runs
+from .runs import Context, Run, Section, SectionResult
 
 #: The sections in report order: (key in report.json, function).  Add to this list (or
 #: pass ``sections=``) to plug in another section.
@@ -41,9 +41,6 @@ SECTIONS: list[tuple[str, Section]] = [
 ]
 
 DEFAULT_OUT = "reproduce-output"
-#: The sections that decide the inertia reading: the spring-attached runs, made on the
-#: reading decided, are simulated after them.
-DECIDING_SECTIONS = ("forensics", "paper_table")
 
 
 @dataclass(frozen=True)
@@ -95,24 +92,17 @@ def reproduce(
     except OSError as err:
         raise OutputPathError(f"{out}: cannot create the output folder ({err.strerror or err})", path=str(out)) from err
     tell = progress or (lambda message: None)
-    ctx = Context(out_dir=out)
+    order = sections if sections is not None else SECTIONS
+    ctx = Context(out_dir=out, sections=dict(order))
     tell("simulating the paper's run under each inertia reading")
-    ctx.runs.extend(free_runs())
+    ctx.free_runs()
     results: list[tuple[str, SectionResult]] = []
     timings: dict[str, float] = {}
-    springs_added = False
-    for key, section in sections if sections is not None else SECTIONS:
-        if key not in DECIDING_SECTIONS and not springs_added:  # after the reading is decided
-            tell("simulating the spring-attached runs")
-            future_work.add_runs(ctx)
-            springs_added = True
+    for key, _ in order:
         tell(f"section {key}")
         t0 = time.perf_counter()
-        markdown, data, files = section(ctx)
-        timings[key] = time.perf_counter() - t0
-        result = SectionResult(markdown, data, list(files))
-        ctx.results[key] = data
-        results.append((key, result))
+        results.append((key, ctx.section_result(key)))
+        timings[key] = time.perf_counter() - t0  # a section run on demand by an earlier one counts there
     seconds = time.perf_counter() - start
     meta = {
         "command": "twolink reproduce",
@@ -135,7 +125,7 @@ def reproduce(
 def _preamble(ctx: Context, seconds: float) -> str:
     return ("Denizhan, 'Dynamic Modelling of the Spring Attached Two-Link Planar Manipulator', IJCESEN 9(2), 2023, "
             "Section 5, redone with twolink-pin (Pinocchio's ABA; SciPy's integrators; MATLAB's ode45 "
-            "re-implemented step for step). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
+            "re-implemented step for step). " + verdict(ctx.result("forensics"), ctx.chosen_reading)
             + f" Made by `twolink reproduce` in {seconds:.1f} s.")
 
 

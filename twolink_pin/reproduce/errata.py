@@ -14,9 +14,8 @@ from ..model.parameters import InertiaReading, Spring
 from ..reference.symbolic import errata_evidence
 from ..simulation.motion import simulate
 from .figures import legend, new_figure, save_figure, time_axis
-from .future_work import ZERO_REST_SPRINGS
 from .paper import final_angles_text
-from .runs import PAPER_Q0, PAPER_V0, Context, SectionResult, paper_arm
+from .runs import PAPER_Q0, PAPER_V0, ZERO_REST_SPRINGS, Context, SectionResult, paper_arm
 
 WRONG_SIGN_T_FINAL = 0.5  # [s]: the printed-sign arm runs away within a second
 WRONG_SIGN_SAMPLES = 201
@@ -77,8 +76,8 @@ def section(ctx: Context) -> SectionResult:
                  fontsize="medium")
     path = save_figure(fig, ctx.out_dir / "errata_spring_sign.png")
 
-    table = ctx.results.get("paper_table", {})
-    chaos = ctx.results.get("chaos", {})
+    table = ctx.result("paper_table") or {}
+    chaos = ctx.result("chaos") or {}
     lines = ["## Errata of the paper, with the evidence", ""]
     for item in symbolic:
         lines += [f"**{item['erratum']}. Eqs. {item['equations']}: {item['what']}.** "
@@ -95,7 +94,7 @@ def section(ctx: Context) -> SectionResult:
                       f"{spring['wrong_invariant_spread_J']:.1e} J, so this is the printed equation integrated "
                       f"accurately. With the derived sign E stays within {spring['correct_energy_spread_J']:.1e} J. "
                       f"Figure: [{path.name}]({path.name}).", ""]
-    lines += [erratum_4(table), "", erratum_5(ctx.results.get("forensics"), chaos, table), ""]
+    lines += [erratum_4(table), "", erratum_5(ctx.result("forensics"), chaos, table), ""]
     data = {"symbolic": symbolic, "printed_sign_spring": spring, "figure": path.name}
     return SectionResult("\n".join(lines), data, [path])
 

@@ -285,9 +285,8 @@ def section(ctx: Context) -> SectionResult:
     row = summary["found"] or summary["closest"]
     run = paper_solver_run(row)
     ctx.runs.append(run)
-    ctx.paper_setting = {k: row[k] for k in ("reading", "equations", "rtol", "atol")} | {
-        "reproduces": row["reproduces"]}
-    data = {**summary, "setting": ctx.paper_setting, "comparison": comparison(ctx, row, run),
+    setting = {k: row[k] for k in ("reading", "equations", "rtol", "atol")} | {"reproduces": row["reproduces"]}
+    data = {**summary, "setting": setting, "comparison": comparison(ctx, row, run),
             "settings_searched": len(summary["rows"]), "rtols": list(RTOLS), "atols": list(ATOLS),
             "rounding_sensitivity": rounding_sensitivity(summary["rows"])}
     return SectionResult(_markdown(data), data, [])

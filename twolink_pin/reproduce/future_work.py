@@ -3,9 +3,9 @@ angle, velocity and energy plots, and one comparison figure per quantity with th
 
 Two spring sets, on the arm of the reading that reproduces the paper:
 
-* preloaded (eq. 26): :data:`twolink_pin.urdf_io.shipped.PAPER_SPRINGS`, k = (40, 15) N m/rad with
+* preloaded (eq. 26): :data:`twolink_pin.reproduce.shipped.PAPER_SPRINGS`, k = (40, 15) N m/rad with
   rest angles (pi/2, 0): link 1 is held upright;
-* relaxed at zero: :data:`ZERO_REST_SPRINGS`, k = (20, 10) N m/rad with q0 = 0 (the
+* relaxed at zero: :data:`~twolink_pin.reproduce.runs.ZERO_REST_SPRINGS`, k = (20, 10) N m/rad with q0 = 0 (the
   paper's eqs. 24-25 with the sign corrected), stiff enough to matter: each k exceeds the
   largest gravity torque on its joint, and the spring energy at the start is of the order
   of the free arm's total energy.
@@ -19,34 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from ..model.parameters import Spring
-from ..urdf_io.shipped import PAPER_SPRINGS
 from .figures import comparison_figure, paper_figures
-from .runs import Context, Run, SectionResult, paper_arm, paper_run
-
-ZERO_REST_SPRINGS: tuple[Spring, Spring] = (Spring(20.0, 0.0), Spring(10.0, 0.0))
-SPRING_SETS: dict[str, tuple[Spring, Spring]] = {
-    "springs-preloaded": PAPER_SPRINGS,
-    "springs-zero-rest": ZERO_REST_SPRINGS,
-}
-
-
-def _describe(springs: tuple[Spring, Spring]) -> str:
-    return ", ".join(f"k{i + 1} = {s.stiffness:g} N m/rad, q0{i + 1} = {s.rest_angle:.4g} rad"
-                     for i, s in enumerate(springs))
-
-
-def add_runs(ctx: Context) -> list[Run]:
-    """Simulate the paper's run with each spring set and append the runs to ``ctx.runs``."""
-    reading = ctx.reading_for_extensions
-    added = []
-    for name, springs in SPRING_SETS.items():
-        arm = paper_arm(reading, springs=list(springs))
-        run = Run(name=name, label=f"{'preloaded' if 'preloaded' in name else 'q0 = 0'} springs ({_describe(springs)})",
-                  arm=arm, trajectory=paper_run(arm), reading=reading, kind="springs")
-        ctx.runs.append(run)
-        added.append(run)
-    return added
+from .runs import ZERO_REST_SPRINGS, Context, Run, SectionResult, describe_springs
+from .shipped import PAPER_SPRINGS
 
 
 def run_summary(run: Run) -> dict[str, Any]:
@@ -75,7 +50,7 @@ def section(ctx: Context) -> SectionResult:
     """Figures and table of the spring-attached runs against the free arm."""
     reading = ctx.reading_for_extensions
     free = ctx.run(f"free-{reading}")
-    spring_runs = [r for r in ctx.runs if r.kind == "springs"] or add_runs(ctx)
+    spring_runs = ctx.spring_runs()
     files: list[Path] = []
     per_run: dict[str, list[str]] = {}
     for run in spring_runs:
@@ -99,7 +74,7 @@ def section(ctx: Context) -> SectionResult:
            f"the start, U(0) = {u0:.4g} J, is of the order of the free arm's E = {e_free:.4g} J.")
     lines = ["## Future work of the paper: the arm with springs attached", "",
              f"The paper's run (same initial state, 10 s) on the {reading} arm with two spring sets:", "",
-             f"- preloaded (eq. 26): {_describe(PAPER_SPRINGS)} (twolink_pin.urdf_io.shipped.PAPER_SPRINGS);",
+             f"- preloaded (eq. 26): {describe_springs(PAPER_SPRINGS)} (twolink_pin.reproduce.shipped.PAPER_SPRINGS);",
              f"- {why}", "",
              "| run | q1 range [rad] | q2 range [rad] | q1' range [rad/s] | q2' range [rad/s] | max T [J] | "
              "E(0) [J] | E drift | spread of T + V [J] | turns of link 1, 2 |",

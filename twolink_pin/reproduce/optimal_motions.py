@@ -16,9 +16,11 @@ from typing import Any
 from ..control.optimal import INSTALL, compare_springs, comparison_figure, swing_up
 from ..errors import DependencyError
 from .runs import Context, SectionResult, paper_arm
+from .shipped import PAPER_SPRINGS
 
 SWING_UP_SECONDS = 2.0  # [s]
 KNOTS = 100  # RK4 steps of 20 ms
+CHOICES = ("none", "paper", "designed")  # the spring sets compared
 
 
 def verdict(saving: float) -> str:
@@ -51,7 +53,8 @@ def section(ctx: Context) -> SectionResult:
     reading = ctx.reading_for_extensions
     title = "## Optimal swing-up of the paper's arm, without and with springs"
     try:
-        comparison = compare_springs(paper_arm(reading), swing_up(SWING_UP_SECONDS), codesign=False, knots=KNOTS)
+        comparison = compare_springs(paper_arm(reading), swing_up(SWING_UP_SECONDS), choices=CHOICES,
+                                     named={"paper": PAPER_SPRINGS}, codesign=False, knots=KNOTS)
     except DependencyError:
         text = f"{title}\n\nSkipped: Crocoddyl is not installed ({INSTALL}).\n"
         return SectionResult(text, {"skipped": "crocoddyl is not installed"}, [])

@@ -124,7 +124,6 @@ def _fmt(values: list[float], key: str) -> str:
 def section(ctx: Context) -> SectionResult:
     """The SPEC.md section 4 table, the energy drift, and the reading that reproduces the paper."""
     data = table(ctx)
-    ctx.chosen_reading = data["chosen_reading"]
     readings = [r.reading for r in ctx.free_runs()]
     lines = ["## The paper's numbers against this project's", "",
              "The paper's Section 5 run (q = (pi/3, pi/4), q' = 0, no springs, 10 s) under each reading of its "

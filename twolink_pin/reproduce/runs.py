@@ -1,15 +1,17 @@
-"""The runs that ``twolink reproduce`` makes, and the context its sections share.
+"""The runs that ``twolink reproduce`` makes, and the context its sections read them from.
 
 A *section* of the report is a function ``section(ctx: Context) -> SectionResult``.
-Every section sees the same :class:`Context`: the output folder, the list of
-:class:`Run` (name, arm, trajectory) made so far, the inertia reading chosen from the
-numbers, and the JSON data of the sections that ran before it.
+A section names each of its inputs by asking the :class:`Context` for it -- the free runs,
+the spring-attached runs, the paper-solver run, the inertia reading chosen, another
+section's data -- and each is made once, when first asked for, whatever the order the
+sections run in; so one section runs alone on ``Context(out_dir)`` (the sections it reads
+are then absent unless given in ``sections``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -18,11 +20,12 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model.arm import Arm
-from ..model.parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
+from ..model.parameters import INERTIA_READINGS, InertiaReading, Spring, TwoLinkParameters
 from ..simulation.motion import simulate
 from ..simulation.trajectory import Trajectory
 from ..urdf_io.loading import load_arm
 from .paper import PAPER_SAMPLES
+from .shipped import PAPER_SPRINGS
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad]
 PAPER_V0 = (0.0, 0.0)  # [rad/s]
@@ -31,6 +34,13 @@ PAPER_T_FINAL = 10.0  # [s]
 #: extremes of the table are read: 921 samples miss a peak by up to 1 %.
 FINE_SAMPLES = 20001
 DEPARTURE = 0.1  # [rad]: two runs of one motion have parted when an angle differs by this much
+#: The q0 = 0 springs of the future-work runs: k = (20, 10) N m/rad (see :mod:`.future_work`).
+ZERO_REST_SPRINGS: tuple[Spring, Spring] = (Spring(20.0, 0.0), Spring(10.0, 0.0))
+#: The spring sets of the future-work runs, by run name.
+SPRING_SETS: dict[str, tuple[Spring, Spring]] = {
+    "springs-preloaded": PAPER_SPRINGS,
+    "springs-zero-rest": ZERO_REST_SPRINGS,
+}
 
 
 @dataclass(frozen=True)
@@ -86,45 +96,100 @@ Section = Callable[["Context"], SectionResult]
 
 @dataclass
 class Context:
-    """State shared by the sections of one ``twolink reproduce``.
+    """What the sections of one ``twolink reproduce`` read; each input made when first asked for.
 
     Attributes:
         out_dir: Folder every file is written into.
-        runs: Every :class:`Run` made, free runs first.
-        chosen_reading: The inertia reading that reproduces the paper (set by the
-            table section from the numbers), or ``None`` when none does.
-        results: JSON data of the sections that have run, by section key.
-        paper_setting: The ode45 setting that reproduces the paper (reading, equations,
-            rtol, atol, reproduces), or the closest one (``reproduces`` False); set by
-            the forensics section, ``None`` before it runs.
+        sections: The report's sections by key: those :meth:`result` may run on demand.
+        runs: Every :class:`Run` made so far (a caller may add its own).
     """
 
     out_dir: Path
+    sections: Mapping[str, Section] = field(default_factory=dict)
     runs: list[Run] = field(default_factory=list)
-    chosen_reading: InertiaReading | None = None
-    paper_setting: dict[str, Any] | None = None
-    results: dict[str, dict[str, Any]] = field(default_factory=dict)
+    _results: dict[str, SectionResult] = field(default_factory=dict, repr=False)
+    _running: list[str] = field(default_factory=list, repr=False)
 
-    def run(self, name: str) -> Run:
-        """The run called ``name``."""
-        for r in self.runs:
-            if r.name == name:
-                return r
-        raise ParameterError(f"no run {name!r}; runs are {', '.join(r.name for r in self.runs)}", name="run",
-                             value=name)
+    def section_result(self, key: str) -> SectionResult:
+        """The result of section ``key``, run now if it has not run.
 
-    def paper_solver_run(self) -> Run | None:
-        """The paper's run with the paper's solver (added by the forensics section)."""
-        return next((r for r in self.runs if r.kind == "matlab"), None)
+        Raises:
+            ParameterError: the report has no section ``key``, or two sections need each other.
+        """
+        if key not in self._results:
+            if key not in self.sections:
+                raise ParameterError(f"no section {key!r}; sections are {', '.join(self.sections)}", name="section",
+                                     value=key)
+            if key in self._running:
+                raise ParameterError(f"sections {' -> '.join([*self._running, key])} need each other",
+                                     name="section", value=key)
+            self._running.append(key)
+            try:
+                self._results[key] = SectionResult(*self.sections[key](self))
+            finally:
+                self._running.pop()
+        return self._results[key]
 
-    def free_runs(self) -> list[Run]:
-        """The paper's run, one per inertia reading, in :data:`INERTIA_READINGS` order."""
-        return [r for r in self.runs if r.kind == "free"]
+    def result(self, key: str) -> dict[str, Any] | None:
+        """The JSON data of section ``key`` (run now if it has not run); ``None`` if the report has no such section."""
+        return self.section_result(key).data if key in self.sections else None
+
+    @property
+    def paper_setting(self) -> dict[str, Any] | None:
+        """The ode45 setting that reproduces the paper (reading, equations, rtol, atol,
+        reproduces), or the closest one (``reproduces`` False), from the forensics section;
+        ``None`` without it."""
+        forensics = self.result("forensics")
+        return None if forensics is None else forensics["setting"]
+
+    @property
+    def chosen_reading(self) -> InertiaReading | None:
+        """The inertia reading that reproduces the paper, from the table section; ``None``
+        when none does or the report has no table."""
+        table = self.result("paper_table")
+        return None if table is None else table["chosen_reading"]
 
     @property
     def reading_for_extensions(self) -> InertiaReading:
         """The reading used by later runs: the chosen one, or the printed one when none is."""
         return self.chosen_reading or "printed"
+
+    def _of_kind(self, kind: str) -> list[Run]:
+        return [r for r in self.runs if r.kind == kind]
+
+    def free_runs(self) -> list[Run]:
+        """The paper's run, one per inertia reading, in :data:`INERTIA_READINGS` order (simulated on first call)."""
+        if not self._of_kind("free"):
+            self.runs.extend(free_runs())
+        return self._of_kind("free")
+
+    def spring_runs(self) -> list[Run]:
+        """The paper's run with each of :data:`SPRING_SETS` on :attr:`reading_for_extensions` (made on first call)."""
+        if not self._of_kind("springs"):
+            self.runs.extend(spring_runs(self.reading_for_extensions))
+        return self._of_kind("springs")
+
+    def paper_solver_run(self) -> Run | None:
+        """The paper's run with the paper's solver, made by the forensics section; ``None`` without it."""
+        self.result("forensics")
+        return next(iter(self._of_kind("matlab")), None)
+
+    def all_runs(self) -> list[Run]:
+        """Every run of the report: free, paper-solver (with the forensics section), spring-attached, then any other."""
+        made = [*self.free_runs(), *filter(None, [self.paper_solver_run()]), *self.spring_runs()]
+        return made + [r for r in self.runs if r not in made]
+
+    def run(self, name: str) -> Run:
+        """The run called ``name`` (made now if it is a free, spring-attached or paper-solver run)."""
+        for prefix, make in (("free-", self.free_runs), ("springs-", self.spring_runs),
+                             ("paper-solver", self.paper_solver_run)):
+            if name.startswith(prefix):
+                make()
+        for r in self.runs:
+            if r.name == name:
+                return r
+        raise ParameterError(f"no run {name!r}; runs are {', '.join(r.name for r in self.runs)}", name="run",
+                             value=name)
 
 
 def paper_arm(reading: InertiaReading, **overrides: Any) -> Arm:
@@ -158,6 +223,23 @@ def free_runs() -> list[Run]:
             kind="free",
             fine=paper_run(arm, samples=FINE_SAMPLES),
         ))
+    return out
+
+
+def describe_springs(springs: tuple[Spring, ...]) -> str:
+    """``"k1 = 40 N m/rad, q01 = 1.571 rad, ..."``."""
+    return ", ".join(f"k{i + 1} = {s.stiffness:g} N m/rad, q0{i + 1} = {s.rest_angle:.4g} rad"
+                     for i, s in enumerate(springs))
+
+
+def spring_runs(reading: InertiaReading) -> list[Run]:
+    """The paper's run on the ``reading`` arm with each of :data:`SPRING_SETS`."""
+    out = []
+    for name, springs in SPRING_SETS.items():
+        arm = paper_arm(reading, springs=list(springs))
+        out.append(Run(name=name, label=f"{'preloaded' if 'preloaded' in name else 'q0 = 0'} springs "
+                       f"({describe_springs(springs)})", arm=arm, trajectory=paper_run(arm), reading=reading,
+                       kind="springs"))
     return out
 
 

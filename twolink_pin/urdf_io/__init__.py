@@ -1,1 +1,1 @@
-"""URDF in and out: reading (with meshes), writing, the shipped URDFs, and :func:`load_arm`."""
+"""URDF in and out: reading (with meshes), writing, and :func:`load_arm`."""

@@ -40,7 +40,7 @@ def _hostile_urdf(tmp: Path, names: dict[str, str], *, encode: Callable[[str], s
     """The shipped two-link URDF with the elements named in ``names`` renamed (its
     joints' and links' ``name=`` and the ``link=`` references to them), each new name
     written by ``encode`` (default: XML entities for ``&<>"'``)."""
-    from twolink_pin.urdf_io.shipped import shipped_urdf_path
+    from twolink_pin.reproduce.shipped import shipped_urdf_path
 
     write = encode or (lambda text: html.escape(text, quote=True))
     text = Path(shipped_urdf_path("twolink.urdf")).read_text(encoding="utf-8")

@@ -1,12 +1,12 @@
 r"""Which springs make the optimal motion cheapest: a comparison, and spring-motion co-design.
 
-:func:`compare_springs` solves one task on the arm with each spring set of
-:data:`SPRING_CHOICES` and tabulates the effort, peak torque, motor energy, solver
-iterations and time:
+:func:`compare_springs` solves one task on the arm with each spring set asked for
+(:data:`SPRING_CHOICES` by default) and tabulates the effort, peak torque, motor energy,
+solver iterations and time:
 
 - ``"none"``: no springs;
-- ``"paper"``: :data:`~twolink_pin.urdf_io.shipped.PAPER_SPRINGS` (k = (40, 15) N m/rad, rest
-  angles (pi/2, 0): link 1 held upright);
+- any name of the caller's ``named`` spring sets (``twolink optimal`` and ``twolink
+  reproduce`` pass the paper's preloaded springs as ``"paper"``);
 - ``"designed"``: what :func:`~twolink_pin.analysis.design_springs` recommends for the
   task's quintic rest-to-rest reference (a designer's choice before any optimisation);
 - ``"arm"``: the arm's own springs, as loaded (not compared by default);
@@ -23,7 +23,7 @@ effort does), so the effort falls round by round until a round saves less than
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,13 +37,15 @@ from ...checks import integer, json_compatible, positive
 from ...errors import ParameterError
 from ...model.arm import Arm
 from ...model.parameters import Spring
-from ...urdf_io.shipped import PAPER_SPRINGS
 from .solve import OptimalMotion, motor_energy, replay, solve_optimal
 from .tasks import Task
 
-SPRING_CHOICES = ("none", "paper", "designed")
-#: Every name :func:`spring_set` knows: the choices compared by default, and ``"arm"`` (the arm's own springs).
+SPRING_CHOICES = ("none", "designed")
+#: Every name :func:`spring_set` knows without ``named`` sets: the choices compared by default, and
+#: ``"arm"`` (the arm's own springs).
 SPRING_NAMES = (*SPRING_CHOICES, "arm")
+#: Spring sets given by name, e.g. ``{"paper": PAPER_SPRINGS}``.
+NamedSprings = Mapping[str, Sequence[Spring]]
 
 
 def designed_springs(arm: Arm, task: Task, samples: int = 201) -> tuple[Spring, ...]:
@@ -53,26 +55,27 @@ def designed_springs(arm: Arm, task: Task, samples: int = 201) -> tuple[Spring, 
     return design_springs(arm.replace(springs=[Spring(0.0, 0.0)] * nv), motion).springs
 
 
-def spring_set(arm: Arm, task: Task, choice: str) -> tuple[Spring, ...]:
-    """The springs of ``choice`` (one of :data:`SPRING_CHOICES`) for ``task``.
+def spring_set(arm: Arm, task: Task, choice: str, named: NamedSprings | None = None) -> tuple[Spring, ...]:
+    """The springs of ``choice`` for ``task``: one of :data:`SPRING_NAMES` or of ``named``.
 
     Raises:
-        ParameterError: an unknown choice, or ``"paper"`` on an arm without two joints.
+        ParameterError: an unknown choice, or a named set for another number of joints.
     """
     nv = arm.nv
+    if named is not None and choice in named:
+        springs = tuple(named[choice])
+        if len(springs) != nv:
+            raise ParameterError(f"the {choice!r} springs are for {len(springs)} joints; {arm.source} has {nv}",
+                                 name="springs", value=choice)
+        return springs
     if choice == "none":
         return (Spring(0.0, 0.0),) * nv
-    if choice == "paper":
-        if nv != 2:
-            raise ParameterError(f"the paper's springs are for two joints; {arm.source} has {nv}", name="springs",
-                                 value=choice)
-        return tuple(PAPER_SPRINGS)
     if choice == "designed":
         return designed_springs(arm, task)
     if choice == "arm":
         return tuple(arm.springs)
-    raise ParameterError(f"springs must be one of {', '.join(SPRING_NAMES)}, got {choice!r}", name="springs",
-                         value=choice)
+    known = ", ".join([*SPRING_NAMES, *(named or {})])
+    raise ParameterError(f"springs must be one of {known}, got {choice!r}", name="springs", value=choice)
 
 
 @dataclass(frozen=True)
@@ -253,17 +256,22 @@ class Comparison:
             "seconds": self.seconds})
 
 
-def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHOICES, codesign: bool = True,
+def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHOICES,
+                    named: NamedSprings | None = None, codesign: bool = True,
                     torque_limit: ArrayLike | None = None, knots: int | None = None, max_iterations: int = 200,
                     progress: Callable[[str], None] | None = None) -> Comparison:
-    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping."""
+    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping.
+
+    ``choices`` are names of :func:`spring_set`: ``"none"``, ``"designed"``, ``"arm"`` or a
+    key of ``named`` (spring sets given by the caller).
+    """
     tell = progress or (lambda message: None)
     start = time.perf_counter()
     options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations}
     rows = []
     for choice in choices:
         tell(f"{task.name}: solving with springs '{choice}'")
-        rows.append(evaluate(arm, task, choice, spring_set(arm, task, choice), **options))
+        rows.append(evaluate(arm, task, choice, spring_set(arm, task, choice, named), **options))
     design = None
     if codesign:
         design = co_design(arm, task, progress=tell, **options)

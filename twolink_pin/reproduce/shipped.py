@@ -1,6 +1,6 @@
 """The URDFs this project ships, and the code that generates them.
 
-Run ``python -m twolink_pin.urdf_io.shipped`` from the repository root to rewrite
+Run ``python -m twolink_pin.reproduce.shipped`` from the repository root to rewrite
 ``urdf/twolink.urdf`` and ``urdf/twolink_springs.urdf``; a test checks that the committed
 files are exactly what this module generates.
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 from ..errors import URDFError
 from ..model.parameters import Spring, TwoLinkParameters
 from ..resources import urdf_path
-from .writer import twolink_urdf
+from ..urdf_io.writer import twolink_urdf
 
 #: The springs of ``twolink_springs.urdf`` and of the spring-attached runs of
 #: ``twolink reproduce``: joint 1 preloaded (eq. 26) to hold link 1 upright, stiff enough
