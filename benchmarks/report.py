@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twolink_pin._atomic import write_bytes
+from twolink_pin._figures import new_figure, save_figure
 from twolink_pin.checks import json_compatible
 
 if TYPE_CHECKING:
@@ -143,16 +144,12 @@ def markdown(results: dict[str, Any]) -> str:
 
 def plots(results: dict[str, Any], stem: Path) -> list[Path]:
     """PNG plots next to the JSON: work-precision, throughput against B, per-call cost against nv."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     written = []
     sec = results["sections"]
     wp = sec.get("work_precision", {}).get("runs")
     if wp:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig = new_figure(figsize=(6.4, 4.4))
+        ax = fig.subplots()
         for key in dict.fromkeys((r["engine"], r["method"]) for r in wp):
             rs = [r for r in wp if (r["engine"], r["method"]) == key]
             ax.loglog([r["seconds"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=" ".join(key))
@@ -164,7 +161,8 @@ def plots(results: dict[str, Any], stem: Path) -> list[Path]:
         written.append(_save(fig, stem, "work_precision"))
     th = sec.get("throughput", {}).get("rows")
     if th:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig = new_figure(figsize=(6.4, 4.4))
+        ax = fig.subplots()
         for engine in ("compiled", "closed-form", "pinocchio", "mujoco rollout"):
             pts = [(r["B"], r["motion_steps_per_second"].get(engine)) for r in th]
             pts = [(b, x) for b, x in pts if x]
@@ -177,7 +175,8 @@ def plots(results: dict[str, Any], stem: Path) -> list[Path]:
         written.append(_save(fig, stem, "throughput"))
     pc = sec.get("per_call")
     if pc:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig = new_figure(figsize=(6.4, 4.4))
+        ax = fig.subplots()
         for engine in ("pinocchio aba", "mujoco mj_forward", "twolink Arm.forward_dynamics",
                        "pinocchio abaInParallel, per state of 10^4, 1 thread"):
             pts = [(r["nv"], r["timings_us"]["forward_dynamics"].get(engine)) for r in pc if r.get("timings_us")]
@@ -193,14 +192,5 @@ def plots(results: dict[str, Any], stem: Path) -> list[Path]:
 
 
 def _save(fig: Figure, stem: Path, name: str) -> Path:
-    import io
-
-    import matplotlib.pyplot as plt
-
-    path = stem.with_name(f"{stem.name}_{name}.png")
-    buffer = io.BytesIO()
     fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
-    write_atomic(path, buffer.getvalue())
-    return path
+    return save_figure(fig, stem.with_name(f"{stem.name}_{name}.png"), dpi=110)

@@ -1,17 +1,16 @@
-"""Figures of the analysis results (matplotlib, Agg backend, written atomically)."""
+"""Figures of the analysis results (a matplotlib ``Figure`` on the Agg canvas, written atomically)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._atomic import atomic_write
-from ..errors import OutputPathError
+from .. import _figures
+from .._figures import new_figure
 from ..model.arm import Arm
 from ..model.statics import potential_energy
 from .equilibria import Equilibrium
@@ -22,31 +21,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (imported on first use)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Save ``fig`` to ``path`` through a temporary file and a rename; close it.
+    """Save ``fig`` to ``path`` (120 dpi, tight box) through a temporary file and a rename.
 
     Raises:
-        OutputPathError: the folder of ``path`` does not exist (it is not created: a
-            mistyped folder must not appear on the user's disk).
+        OutputPathError: the folder of ``path`` does not exist (it is not created).
     """
-    path = Path(path)
-    try:
-        if not path.parent.is_dir():
-            raise OutputPathError(f"{path}: folder {path.parent} does not exist", path=str(path))
-        fmt = path.suffix.lstrip(".") or "png"
-        return atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, bbox_inches="tight", format=fmt), binary=True)
-    finally:
-        _pyplot().close(fig)
+    return _figures.save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium], path: str | os.PathLike,
@@ -54,8 +35,8 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
     """Gravity + spring potential over the box with the equilibria marked (1 or 2 joints; else ``None``)."""
     if arm.nv not in (1, 2):
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig = new_figure(figsize=(7, 5.5))
+    ax = fig.subplots()
     if arm.nv == 1:
         qs = np.linspace(box[0, 0], box[0, 1], 4 * resolution)
         ax.plot(qs, [potential_energy(arm, [x]) for x in qs], color="0.2")
@@ -86,9 +67,9 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
 def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
                  title: str) -> Path:
     """Motor torque of each joint along the motion, one line per profile."""
-    plt = _pyplot()
     nv = profiles[0].tau.shape[1]
-    fig, axes = plt.subplots(nv, 1, figsize=(8, 2.6 * nv + 0.6), sharex=True, squeeze=False)
+    fig = new_figure(figsize=(8, 2.6 * nv + 0.6))
+    axes = fig.subplots(nv, 1, sharex=True, squeeze=False)
     motion = profiles[0].motion
     x = motion.t
     for i, ax in enumerate(axes[:, 0]):
@@ -106,9 +87,9 @@ def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joi
 
 def plot_modes(arm: Arm, analysis: ModalAnalysis, path: str | os.PathLike, amplitude: float = 0.35) -> Path:
     """Each mode shape drawn as the arm at ``q +- amplitude * shape`` (x-z plane of the world)."""
-    plt = _pyplot()
     n = len(analysis.modes)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), squeeze=False)
+    fig = new_figure(figsize=(4.2 * n, 4.4))
+    axes = fig.subplots(1, n, squeeze=False)
     drawn = [[(sign, arm.joint_positions(analysis.q + sign * amplitude * mode.shape)) for sign in (0.0, 1.0, -1.0)]
              for mode in analysis.modes]
     every = np.vstack([pts for mode_pts in drawn for _, pts in mode_pts])

@@ -7,17 +7,15 @@ pyplot global state, no display needed) and saved atomically as PNG.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .._atomic import atomic_write
+from .. import _figures
 from ..errors import ParameterError
 from ..simulation.trajectory import Trajectory
 from .paper import PAPER_VALUES
@@ -35,8 +33,7 @@ ENERGY_COLOURS = {"kinetic": "tab:red", "potential": "tab:green", "spring": "tab
 
 def new_figure(rows: int = 1, *, height: float = 4.2, width: float = 8.0) -> tuple[Figure, list[Axes]]:
     """A figure with ``rows`` stacked axes sharing the time axis, constrained layout."""
-    fig = Figure(figsize=(width, height * rows if rows > 1 else height), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figures.new_figure(figsize=(width, height * rows if rows > 1 else height), layout="constrained")
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -45,9 +42,7 @@ def new_figure(rows: int = 1, *, height: float = 4.2, width: float = 8.0) -> tup
 
 def save_figure(fig: Figure, path: Path) -> Path:
     """Save ``fig`` as PNG at ``path`` atomically."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=DPI)
-    return atomic_write(path, lambda fh: fh.write(buffer.getvalue()), binary=True)
+    return _figures.save_figure(fig, path, dpi=DPI)
 
 
 def time_axis(ax: Axes, trajectory: Trajectory) -> None:

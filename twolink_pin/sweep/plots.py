@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_write, check_output_name
+from .._atomic import check_output_name
+from .._figures import new_figure, save_figure
 from ..errors import OutputPathError, ParameterError
 from .quantities import stored_arrays
 from .store import SweepStore
@@ -143,7 +144,6 @@ def plot_map(
     """
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import LogNorm, Normalize
-    from matplotlib.figure import Figure
 
     path = check_output_name(path)
     folder = path.parent if str(path.parent) else Path(".")
@@ -181,7 +181,7 @@ def plot_map(
         high = float(finite.max()) if finite.size else 1.0
         norm = Normalize(vmin=low, vmax=high if high > low else low + 1.0)
         shown = values
-    fig = Figure(figsize=(7.0, 5.6))
+    fig = new_figure(figsize=(7.0, 5.6))
     ax = fig.add_subplot()
     cmap = "viridis_r" if quantity == "flip_time" else "viridis"
     notes: list[str] = []
@@ -218,7 +218,7 @@ def plot_map(
     if notes:
         ax.text(0.01, -0.12, "; ".join(notes), transform=ax.transAxes, fontsize=8, va="top")
     fig.tight_layout()
-    return atomic_write(path, lambda fh: fig.savefig(fh, dpi=dpi, format="png"), binary=True)
+    return save_figure(fig, path, dpi=dpi)
 
 
 def _axis_label(name: str) -> str:

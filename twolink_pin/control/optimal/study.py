@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..._figures import new_figure
 from ...analysis.motions import quintic
 from ...analysis.plots import save_figure
 from ...analysis.spring_design import design_springs
@@ -281,14 +282,10 @@ def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHO
 
 def comparison_figure(comparisons: Sequence[Comparison], path: str) -> str:
     """One figure: the motor torques of every spring set over time, one column per task; returns ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     n = len(comparisons)
     nv = comparisons[0].task.nv
-    fig, axes = plt.subplots(nv, n, figsize=(max(6.0, 5.0 * n), 2.6 * nv), squeeze=False, sharex="col")
+    fig = new_figure(figsize=(max(6.0, 5.0 * n), 2.6 * nv))
+    axes = fig.subplots(nv, n, squeeze=False, sharex="col")
     for c, comp in enumerate(comparisons):
         for r in comp.rows:
             m = r.result
