@@ -1,6 +1,6 @@
 """capture_stderr catches what urdfdom prints (the very text it would have put on the
-terminal), leaves file descriptor 2 and other threads' output alone, restores
-console_bridge's handler on every path, and keeps concurrent captures apart."""
+terminal), puts file descriptor 2 back on every path, and keeps concurrent captures apart;
+load_arm puts that text into its URDFError and none of it reaches the terminal."""
 
 from __future__ import annotations
 
@@ -11,8 +11,7 @@ import threading
 import pinocchio as pin
 import pytest
 
-from twolink_pin import TwoLinkParameters
-from twolink_pin.urdf_io import _native_output
+from twolink_pin import TwoLinkParameters, URDFError, load_arm
 from twolink_pin.urdf_io._native_output import capture_stderr
 from twolink_pin.urdf_io.writer import twolink_urdf
 
@@ -46,12 +45,6 @@ def _fd2_identity() -> tuple[int, int]:
     return stat.st_dev, stat.st_ino
 
 
-def test_console_bridge_is_reached_on_linux() -> None:
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the console_bridge route is checked where its library is found by RTLD_NOLOAD")
-    assert _native_output._console_bridge() is not None  # else every capture takes the fd 2 fallback
-
-
 def test_the_caught_text_is_what_urdfdom_would_have_printed(capfd: pytest.CaptureFixture) -> None:
     report = _uncaptured_report(capfd)
     assert "joint [joint1]: limit has no effort" in report
@@ -61,24 +54,7 @@ def test_the_caught_text_is_what_urdfdom_would_have_printed(capfd: pytest.Captur
     assert capfd.readouterr().err == ""
 
 
-def test_other_threads_output_on_fd2_is_not_hidden(capfd: pytest.CaptureFixture) -> None:
-    before = _fd2_identity()
-
-    def other_thread() -> None:
-        os.write(2, b"another thread's line\n")
-
-    with capture_stderr() as printed:
-        assert _fd2_identity() == before  # fd 2 is not redirected during the block
-        writer = threading.Thread(target=other_thread)
-        writer.start()
-        writer.join()
-        _build()
-    err = capfd.readouterr().err
-    assert err == "another thread's line\n"
-    assert "limit has no effort" in printed.text and "another thread" not in printed.text
-
-
-def test_handler_and_fd2_are_restored_when_the_block_raises(capfd: pytest.CaptureFixture) -> None:
+def test_fd2_is_restored_when_the_block_raises(capfd: pytest.CaptureFixture) -> None:
     report = _uncaptured_report(capfd)
     before = _fd2_identity()
     with pytest.raises(RuntimeError, match="inside"), capture_stderr() as printed:
@@ -114,20 +90,24 @@ def test_concurrent_captures_see_only_their_own_messages() -> None:
             assert not any(f"[{other}]" in text for other in names if other != name), text
 
 
-def test_fd2_fallback_catches_the_same_text_and_restores_fd2(monkeypatch, capfd: pytest.CaptureFixture) -> None:
+def test_without_a_python_stderr_the_text_is_still_caught(monkeypatch, capfd: pytest.CaptureFixture) -> None:
     report = _uncaptured_report(capfd)
     before = _fd2_identity()
-    monkeypatch.setattr(_native_output, "_console_bridge", lambda: None)
-    with capture_stderr() as printed:
-        _build()
-    assert printed.text == report and _fd2_identity() == before
-    with pytest.raises(RuntimeError), capture_stderr() as printed:
-        _build()
-        raise RuntimeError("inside")
-    assert printed.text == report and _fd2_identity() == before
     monkeypatch.setattr(sys, "stderr", None)  # pythonw, or a daemon without a stderr
     with capture_stderr() as printed:
         _build()
     assert printed.text == report and _fd2_identity() == before
     monkeypatch.undo()
+    assert capfd.readouterr().err == ""
+
+
+def test_load_arm_puts_the_parser_report_in_its_error_and_nothing_on_the_terminal(capfd: pytest.CaptureFixture) -> None:
+    nameless = twolink_urdf(TwoLinkParameters.paper()).replace('<robot name="twolink">', "<robot>", 1)
+    capfd.readouterr()
+    with pytest.raises(ValueError):
+        pin.buildModelFromXML(nameless)
+    report = capfd.readouterr().err  # what urdfdom prints when nothing catches it
+    assert "No name given for the robot" in report
+    with pytest.raises(URDFError, match=r"Pinocchio could not build the model \(.*No name given for the robot"):
+        load_arm(nameless)
     assert capfd.readouterr().err == ""
