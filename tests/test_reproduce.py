@@ -23,8 +23,10 @@ from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
 from twolink_pin.reproduce.runs import SPRING_SETS, ZERO_REST_SPRINGS
 from twolink_pin.simulation.matlab import ode45
 
+from .test_cited_files import cited_paths, missing_files
+
 Q0 = (math.pi / 3, math.pi / 4)
-#: SPEC.md section 4 (the paper's printed values, the reproduction target).
+#: docs/model.md §4 (the paper's printed values, the reproduction target).
 PAPER_V = {"v1_range": (-10.9336, 10.7907), "v2_range": (-30.5479, 28.8705)}
 
 
@@ -223,7 +225,7 @@ def test_spring_analysis_section_matches_the_closed_form(doc):
     np.testing.assert_allclose(found, np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
 
 
-#: The paper's published numbers (SPEC.md section 4), typed here from the paper.
+#: The paper's published numbers (docs/model.md §4), typed here from the paper.
 PAPER_PUBLISHED = {"q1(10 s)": -9.8314, "q2(10 s)": 6.6568, "min q1'": -10.9336, "max q1'": 10.7907,
                    "min q2'": -30.5479, "max q2'": 28.8705, "max T": 36.7360, "min V": -19.1888}
 
@@ -279,3 +281,9 @@ def test_the_energy_inconsistency_is_the_runs_drift(doc):
     accurate = simulate(load_arm(p), Q0, (0, 0), 10.0, t_eval=run.t)
     ea = closed_form.energy(p, accurate.q, accurate.v)
     assert abs(ea.kinetic.max() - (ea.total[0] - ea.gravity.min())) < 1e-6
+
+
+def test_every_repository_file_the_report_names_exists(result):
+    text = (result.out_dir / "report.md").read_text()
+    assert ("path", "docs/model.md") in set(cited_paths(text))
+    assert missing_files(text, None) == []  # its links, to the figures beside it, are checked above
