@@ -6,13 +6,7 @@
   "use strict";
   var data = JSON.parse(document.getElementById("twolink-data").textContent);
   var P = window.TwolinkPlanar, Plots = window.TwolinkPlots;
-  var viewer = new MeshCat.Viewer(document.getElementById("scene-pane"));
-  function bytes(b64) {
-    var s = atob(b64), out = new Uint8Array(s.length);
-    for (var i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
-    return out;
-  }
-  data.commands.forEach(function (c) { viewer.handle_command_bytearray(bytes(c)); });
+  var viewer = TwolinkScene.open(document.getElementById("scene-pane"), data.commands);  // scene.js
   function node(path) { return viewer.scene_tree.find(path.split("/").filter(Boolean)); }
   var RTOL = data.rtol, ATOL = data.atol, STEP = 0.01;  // [s] between samples
 

@@ -42,7 +42,8 @@ PLOT_POINTS = 600  # per series at most: every plot is redrawn on each change
 def explorer_constants(arm: Arm) -> dict[str, float]:
     """The constants of the planar two-link form of ``arm`` (:data:`FIELDS`), with its
     springs and damping: from ``arm.planar`` when the arm has it, else from the
-    :class:`~twolink_pin.model.parameters.TwoLinkParameters` it was built from.
+    :class:`~twolink_pin.model.parameters.TwoLinkParameters` it was built from (the
+    compiled kernels' constants, with ``delta = phi1 = phi2 = V0 = 0`` and ``s = 1``).
 
     Raises:
         VizError: the arm is neither (not on the compiled two-link path).
@@ -55,12 +56,12 @@ def explorer_constants(arm: Arm) -> dict[str, float]:
         why = getattr(arm, "fast_path", "it was not built from TwoLinkParameters")
         raise VizError(f"the spring explorer needs a planar two-link arm on the compiled path; {arm.source} is not: "
                        f"{why}")
-    g = arm.gravity
-    (k1, k2), (r1, r2), (d1, d2) = arm.stiffness, arm.rest_angles, arm.damping
-    return {"m11_0": p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2, "a": p.m2 * p.l1 * p.lc2,
-            "b": p.m2 * p.lc2**2 + p.I2, "delta": 0.0, "s": 1.0, "g1": (p.m1 * p.lc1 + p.m2 * p.l1) * g, "phi1": 0.0,
-            "g2": p.m2 * p.lc2 * g, "phi2": 0.0, "V0": 0.0, "k1": float(k1), "k2": float(k2), "r1": float(r1),
-            "r2": float(r2), "d1": float(d1), "d2": float(d2)}
+    from twolink_pin.simulation.compiled.two_link import packed_arm
+
+    # The compiled kernels' constants of the paper's form: (m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2).
+    m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2 = (float(x) for x in packed_arm(arm))
+    return {"m11_0": m11_0, "a": a, "b": b, "delta": 0.0, "s": 1.0, "g1": g1, "phi1": 0.0, "g2": g2, "phi2": 0.0,
+            "V0": 0.0, "k1": k1, "k2": k2, "r1": r1, "r2": r2, "d1": d1, "d2": d2}
 
 
 def joint_nodes(scene: ArmScene) -> list[dict]:
@@ -148,7 +149,7 @@ def explorer_html(arm: Arm, *, q: ArrayLike, v: ArrayLike | None = None, t_final
         f"<p class=\"meta\">{e(CHAOS_NOTE)}</p><p id=\"tolerance\" class=\"meta\"></p>"
         "<div id=\"plots\"></div></div>\n</div>\n"
     )
-    return document(title, body, data, ("plots.js", "explorer_dynamics.js", "explorer.js"),
+    return document(title, body, data, ("scene.js", "plots.js", "explorer_dynamics.js", "explorer.js"),
                     styles=("page.css", "explorer.css"))
 
 

@@ -118,7 +118,7 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
             "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
             "aria-label=\"animation time\"></div>"
             "<div id=\"plots\"></div></div>\n</div>\n")
-    return document(title, body, data, ("plots.js", "page.js"))
+    return document(title, body, data, ("scene.js", "plots.js", "page.js"))
 
 
 def document(title: str, body: str, data: dict, scripts: Sequence[str], styles: Sequence[str] = ("page.css",)) -> str:

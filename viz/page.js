@@ -8,13 +8,7 @@
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("twolink-data").textContent);
-  var viewer = new MeshCat.Viewer(document.getElementById("scene-pane"));
-  function bytes(b64) {
-    var s = atob(b64), out = new Uint8Array(s.length);
-    for (var i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
-    return out;
-  }
-  data.commands.forEach(function (c) { viewer.handle_command_bytearray(bytes(c)); });
+  var viewer = TwolinkScene.open(document.getElementById("scene-pane"), data.commands);  // scene.js
   var animator = viewer.animator;
   var t0 = data.t0, duration = data.duration;
 
