@@ -99,7 +99,9 @@ def test_the_command_writes_the_page_and_refuses_bad_input(tmp_path, capsys):
     assert main(["explore", "paper", "--spring", "joint1=20:0.5", "--html", str(out)]) == 0
     assert out.stat().st_size > 100_000 and f"{out.stat().st_size} bytes" in capsys.readouterr().out
     assert main(["explore", "paper", "--t-final", "-1", "--html", str(tmp_path / "x.html")]) == 1
-    assert "duration must be > 0" in capsys.readouterr().err
+    assert "duration must be in (0, 600] s, got -1" in capsys.readouterr().err
+    assert main(["explore", "paper", "--t-final", "1e9", "--html", str(tmp_path / "x.html")]) == 1
+    assert "duration must be in (0, 600] s" in capsys.readouterr().err
     assert main(["explore", "paper", "--q0", "1,2,3", "--html", str(tmp_path / "x.html")]) == 1
     assert not (tmp_path / "x.html").exists()
 
@@ -198,6 +200,10 @@ def test_a_slider_recomputes_and_the_fragment_shares_the_setting(browser, paper_
     assert f"k={moved:g}," in browser.evaluate("location.hash")
     assert browser.evaluate("window.twolinkExplorer.energies().total[0]") != before  # the spring energy moved
     assert float(browser.evaluate("document.getElementById('num-0').value")) == moved
+    with pytest.raises(VizError, match="t_final must be in"):  # bounded work: refused, the state kept
+        browser.evaluate("window.twolinkExplorer.simulate({t_final: 1e9})")
+    with pytest.raises(VizError, match="samples must be an integer"):
+        browser.evaluate("window.twolinkExplorer.simulate({samples: 1e12})")
     fragment = browser.evaluate("location.hash")
     _open(browser, paper_page, fragment)  # the shared link opens at the same setting
     assert browser.evaluate("window.twolinkExplorer.state()") == state

@@ -33,7 +33,8 @@
       s[key] = x.slice();
     });
     if (over.t_final !== undefined) s.t_final = +over.t_final;
-    if (!(s.t_final > 0 && isFinite(s.t_final))) throw new Error("t_final must be > 0 s, got " + over.t_final);
+    if (!(s.t_final > 0 && s.t_final <= data.max_duration))
+      throw new Error("t_final must be in (0, " + data.max_duration + "] s, got " + over.t_final);
     if (s.k[0] < 0 || s.k[1] < 0 || s.d[0] < 0 || s.d[1] < 0) throw new Error("stiffness and damping must be >= 0");
     return s;
   }
@@ -304,7 +305,10 @@
   window.twolinkExplorer = {
     // {t, q, v} (q, v: one [q1, q2] per sample) at the settings given, the others the current ones.
     simulate: function (settings) {
-      var s = merged(settings), mo = run(s, settings && settings.samples), q = [], v = [];
+      var s = merged(settings), n = settings && settings.samples;
+      if (n !== undefined && !(Number.isInteger(n) && n >= 2 && n <= data.max_samples))
+        throw new Error("samples must be an integer in [2, " + data.max_samples + "], got " + n);
+      var mo = run(s, n), q = [], v = [];
       for (var i = 0; i < mo.t.length; i++) { q.push([mo.q1[i], mo.q2[i]]); v.push([mo.v1[i], mo.v2[i]]); }
       return {t: Array.from(mo.t), q: q, v: v, status: mo.status, steps: mo.steps, nfev: mo.nfev};
     },

@@ -36,6 +36,8 @@ ATOL = 1e-12  # and absolute tolerance [rad, rad/s]
 #: Angles [rad] that differ by more than this between the page's tolerance and one 100x
 #: tighter mark the setting as sensitive (chaotic or close to it) in the page.
 CHAOS_THRESHOLD = 1e-3
+MAX_DURATION = 600.0  # [s]: 60 001 samples at the page's 10 ms, a few MB of arrays
+MAX_SAMPLES = 1_000_000  # of window.twolinkExplorer.simulate
 PLOT_POINTS = 600  # per series at most: every plot is redrawn on each change
 
 
@@ -97,8 +99,8 @@ def explorer_data(arm: Arm, q: ArrayLike, v: ArrayLike, t_final: float) -> dict:
     c = explorer_constants(arm)
     q0 = joint_vector(q, "q", arm.joint_names)
     v0 = joint_vector(v, "v", arm.joint_names)
-    if not (math.isfinite(t_final) and t_final > 0):
-        raise VizError(f"the explorer's duration must be > 0 s and finite, got {t_final!r}")
+    if not (math.isfinite(t_final) and 0 < t_final <= MAX_DURATION):
+        raise VizError(f"the explorer's duration must be in (0, {MAX_DURATION:g}] s, got {t_final!r}")
     # A coil on both joints (hidden in the page while a stiffness is 0).
     drawn = arm.replace(springs=[Spring(1.0, float(r)) for r in arm.rest_angles])
     scene = ArmScene(drawn)
@@ -114,7 +116,7 @@ def explorer_data(arm: Arm, q: ArrayLike, v: ArrayLike, t_final: float) -> dict:
                     "negative": NEGATIVE_COIL.tolist()},
         "commands": [base64.b64encode(pack(cmd)).decode("ascii") for cmd in [*scene.commands, *scene.view_commands()]],
         "palette": list(PALETTE), "max_plot_points": PLOT_POINTS, "rtol": RTOL, "atol": ATOL,
-        "chaos_threshold": CHAOS_THRESHOLD,
+        "chaos_threshold": CHAOS_THRESHOLD, "max_duration": MAX_DURATION, "max_samples": MAX_SAMPLES,
     }
 
 
