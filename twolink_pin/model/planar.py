@@ -257,7 +257,6 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
     data = model.createData()
     rng = np.random.default_rng(21)
     k, r, d = np.array([c.k1, c.k2]), np.array([c.r1, c.r2]), np.array([c.d1, c.d2])
-    worst = 0.0
     for _ in range(states):
         q = rng.uniform(-math.pi, math.pi, 2)
         v = rng.uniform(-2.0, 2.0, 2)
@@ -271,7 +270,6 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
             if not error <= PROOF_TOLERANCE:
                 return (f"pinocchio: the planar two-link form differs from Pinocchio's ABA by {error:.2g} "
                         f"(relative) at q = {q.tolist()}, v = {v.tolist()}")
-            worst = max(worst, error)
     return None
 
 
