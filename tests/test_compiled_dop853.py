@@ -118,9 +118,14 @@ def test_auto_picks_the_compiled_path_only_where_it_applies(monkeypatch: pytest.
     simulate(arm, [0.1, 0.2], [0, 0], 0.5, method="RK45")
     simulate(arm, [0.1, 0.2], [0, 0], 0.5, torque=lambda t, q, v: np.zeros(2))
     simulate(arm, [0.1, 0.2], [0, 0], 0.5, max_seconds=10.0)
-    simulate(load_arm(arm.urdf), [0.1, 0.2], [0, 0], 0.5)  # the same arm read from its URDF text
     simulate(arm, [0.1, 0.2], [0, 0], 0.5, backend="scipy")
     assert used == [True]
+    simulate(load_arm(arm.urdf), [0.1, 0.2], [0, 0], 0.5)  # the same arm read from its URDF text: the same model
+    assert used == [True, True]
+    spatial = load_arm(arm.urdf.replace('<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"',
+                                        '<axis xyz="0.0 1.0 0.0" />\n  </joint>\n  <joint name="tip_joint"'))
+    simulate(spatial, [0.1, 0.2], [0, 0], 0.5)  # joint 2 about another axis: not the planar chain
+    assert used == [True, True]
 
 
 @pytest.mark.parametrize("kwargs, named", [

@@ -98,6 +98,6 @@ def dop853_batch(
         settings = DOP853Settings(t_bound=float(t_final), rtol=float(rtol), atol=float(atol),
                                   max_step=float(max_step), first_step=-1.0, max_nfev=int(max_nfev))
         dop853_batch_parallel(np.asarray(packed, dtype=np.float64), np.ascontiguousarray(x0, dtype=np.float64),
-                              np.ascontiguousarray(times, dtype=np.float64), settings, DOP853,
-                              (samples, status, t_stop, nfev))
+                              np.ascontiguousarray(times, dtype=np.float64), settings, DOP853, samples, status,
+                              t_stop, nfev)
     return samples, status, t_stop, nfev

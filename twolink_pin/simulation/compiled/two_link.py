@@ -737,12 +737,12 @@ def dop853_kernel(c, y0, times, settings, tableau):  # noqa: ANN001, ANN201 -- t
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
-def dop853_batch_parallel(c, x0, times, settings, tableau, results):  # noqa: ANN001, ANN201
-    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions,
-    into ``results = (samples, status, t_stop, nfev)``: ``samples (S, B, 6)`` (NaN where a
-    motion stopped before a sample), and per motion ``status``, ``t_stop`` [s] (the time
-    reached or of the failed evaluation) and ``nfev``."""
-    samples, status, t_stop, nfev = results
+def dop853_batch_parallel(c, x0, times, settings, tableau, samples, status, t_stop, nfev):  # noqa: ANN001, ANN201
+    """:func:`dop853_kernel` for each motion of ``x0 (B, 6)``, in parallel over motions:
+    ``samples (S, B, 6)`` (NaN where a motion stopped before a sample), and per motion
+    ``status``, ``t_stop`` [s] (the time reached or of the failed evaluation) and ``nfev``
+    (separate arrays: written through a tuple unpacked before the parallel loop, they
+    stayed unwritten)."""
     for i in numba.prange(x0.shape[0]):
         out, taken, used, code, t_end, _x, _f = dop853_kernel(c, x0[i], times, settings, tableau)
         for s in range(taken):
