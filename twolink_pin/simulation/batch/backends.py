@@ -1,7 +1,7 @@
 r"""Right-hand sides of the batch integrator: joint accelerations of ``b`` states at once.
 
 Both backends evaluate the arm's equation of motion with springs and damping
-(SPEC.md section 2) for a batch of states ``q, v`` of shape ``(b, nv)``:
+(docs/model.md §2) for a batch of states ``q, v`` of shape ``(b, nv)``:
 
 .. math::
 

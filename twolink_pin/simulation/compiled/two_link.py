@@ -98,7 +98,7 @@ def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     out[3] = (m11 * rhs2 - m12 * rhs1) / det
 
 
-#: Equation forms the compiled solvers know: derived (SPEC.md) and printed (the paper).
+#: Equation forms the compiled solvers know: derived (docs/model.md §2) and printed (the paper).
 FORMS = {"derived": 0, "printed": 1}
 
 
