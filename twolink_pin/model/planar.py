@@ -148,12 +148,6 @@ def accelerations(c: PlanarTwoLink, q1: float, q2: float, v1: float, v2: float, 
     return a1 + (c.b * tau1 - m12 * u2) / det, a2 + s * ((m11 * u2 - m12 * tau1) / det)
 
 
-def gravity_energy(c: PlanarTwoLink, q1: float, q2: float) -> float:
-    """Gravity energy V [J] at the angles ``q``."""
-    t2 = c.s * q2
-    return c.V0 + c.g1 * math.sin(q1 + c.phi1) + c.g2 * math.sin(q1 + t2 + c.phi2)
-
-
 # ---------------------------------------------------------------------------------------
 # Recognition from a Pinocchio model.
 
