@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate, simulate_batch
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 
 T_BATCH, DT, T_MOTION, RTOL = 1.0, 1e-3, 10.0, 1e-10  # [s], [s], [s], relative
 Q0, V0 = (math.pi / 3, math.pi / 4), (0.0, 0.0)  # [rad], [rad/s]

@@ -13,9 +13,9 @@ import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
 from twolink_pin.model import planar
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 from twolink_pin.simulation.compiled.batch import batch_accelerations, batch_energies
 from twolink_pin.simulation.compiled.two_link import derivative, packed_arm
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 SPRINGS = [Spring(40.0, math.pi / 2), Spring(15.0, 0.0)]
 
