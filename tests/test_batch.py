@@ -14,6 +14,8 @@ from twolink_pin.reference import closed_form
 from twolink_pin.simulation.batch import INTEGRATORS, ClosedFormBackend, PinocchioBackend, chunk_rows
 from twolink_pin.simulation.motion import simulate
 
+from .urdf_edits import swap
+
 BACKENDS = ("compiled", "closed-form", "pinocchio")
 SPRINGS = (Spring(40.0, math.pi / 2.0), Spring(15.0, 0.3))  # [N m/rad], [rad]
 DAMPING = (0.2, 0.05)  # [N m s/rad]
@@ -81,7 +83,7 @@ def test_pinocchio_backend_on_a_urdf_arm_of_six_joints_matches_simulate():
     q0 = rng.uniform(-1.0, 1.0, (2, 6))
     v0 = rng.uniform(-0.5, 0.5, (2, 6))
     batch = simulate_batch(arm, q0, v0, 0.2, dt=1e-4, samples=3)
-    assert batch.backend == "pinocchio"  # auto: a URDF arm is not known to be the two-link arm
+    assert batch.backend == "pinocchio"  # auto: ur5 is not the planar two-link chain
     for i in range(2):
         ref = simulate(arm, q0[i], v0[i], 0.2, t_eval=batch.t, rtol=1e-12, atol=1e-12)
         assert np.max(np.abs(batch.q[:, i] - ref.q)) < 1e-9
@@ -252,8 +254,12 @@ def test_bad_arguments_raise_state_errors_naming_them(spring_arm, kwargs, match)
         simulate_batch(spring_arm, q0, v0, t_final, **args)
 
 
-def test_closed_form_backend_refuses_a_urdf_arm(spring_arm):
+def test_closed_form_backend_refuses_an_arm_that_is_not_the_planar_chain(spring_arm):
     urdf_arm = load_arm(spring_arm.urdf)
-    assert urdf_arm.parameters is None
-    with pytest.raises(StateError, match=r"backend 'closed-form' needs an arm built from TwoLinkParameters"):
-        simulate_batch(urdf_arm, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")
+    assert urdf_arm.parameters is None and urdf_arm.is_planar_two_link  # the URDF of the same arm runs it
+    simulate_batch(urdf_arm, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")
+    spatial = load_arm(swap('<axis xyz="0.0 0.0 1.0" />\n  </joint>\n  <joint name="tip_joint"',
+                            '<axis xyz="0.0 1.0 0.0" />\n  </joint>\n  <joint name="tip_joint"'))
+    with pytest.raises(StateError, match=r"backend 'closed-form' needs the planar two-link chain; <URDF text> takes "
+                                         r"pinocchio: joint 'joint2''s axis is not parallel to joint 'joint1''s"):
+        simulate_batch(spatial, np.zeros((1, 2)), np.zeros((1, 2)), 0.01, dt=1e-3, backend="closed-form")
