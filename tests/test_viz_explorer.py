@@ -20,14 +20,13 @@ from twolink_pin.analysis.modes import modal_analysis
 from twolink_pin.cli import main
 from twolink_pin.errors import VizError
 from twolink_pin.model.arm import Arm
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 from twolink_pin.simulation.motion import simulate
 from twolink_pin.viz.browser import Browser, find_chromium
 from twolink_pin.viz.explorer import explorer_constants, export_explorer, joint_nodes
 from twolink_pin.viz.scene import ArmScene
 
 needs_chromium = pytest.mark.skipif(find_chromium() is None, reason="needs Debian's chromium (CI installs it)")
-needs_planar = pytest.mark.skipif(not hasattr(Arm, "planar"),
-                                  reason="URDF arms reach the compiled path with Arm.planar")
 
 Q0 = [math.pi / 3, math.pi / 4]
 DAMPED = {"k": [20.0, 8.0], "q0": [0.5, -0.3], "d": [0.4, 0.2], "q": Q0, "v": [0.5, -1.0]}
@@ -77,13 +76,13 @@ def test_an_arm_off_the_compiled_path_is_refused_naming_it():
         '<origin xyz="0.5 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/>'
         '</joint></robot>'))
     arm = load_arm(three)
-    with pytest.raises(VizError, match="spring explorer needs a planar two-link arm.*is not"):
+    with pytest.raises(VizError, match=r"spring explorer needs a planar two-link arm.*is not \(pinocchio: 3 moving"):
         explorer_constants(arm)
 
 
 def test_the_joint_formula_the_page_uses_is_pinocchios_placement(rng):
     """placement R(axis, q) of each joint node equals Pinocchio's liMi (ArmScene.local_transforms)."""
-    for arm in [_paper()] + ([_urdf_arm()] if hasattr(Arm, "planar") else []):
+    for arm in (_paper(), _urdf_arm()):
         scene = ArmScene(arm)
         q = rng.uniform(-3, 3, 2)
         for node, local in zip(joint_nodes(scene), scene.local_transforms(q)[0]):
@@ -98,6 +97,9 @@ def test_the_command_writes_the_page_and_refuses_bad_input(tmp_path, capsys):
     out = tmp_path / "explore.html"
     assert main(["explore", "paper", "--spring", "joint1=20:0.5", "--html", str(out)]) == 0
     assert out.stat().st_size > 100_000 and f"{out.stat().st_size} bytes" in capsys.readouterr().out
+    urdf = tmp_path / "urdf.html"  # the shipped URDF arm, its springs read from the file
+    assert main(["explore", str(shipped_urdf_path("twolink_springs.urdf")), "--html", str(urdf)]) == 0
+    assert "twolink_springs.urdf" in capsys.readouterr().out and urdf.stat().st_size > 100_000
     assert main(["explore", "paper", "--t-final", "-1", "--html", str(tmp_path / "x.html")]) == 1
     assert "duration must be in (0, 600] s, got -1" in capsys.readouterr().err
     assert main(["explore", "paper", "--t-final", "1e9", "--html", str(tmp_path / "x.html")]) == 1
@@ -250,7 +252,6 @@ def test_the_page_draws_the_arm_at_the_start_fetches_nothing_and_times_itself(br
 
 
 @needs_chromium
-@needs_planar
 def test_a_urdf_arm_with_offsets_matches_simulate_and_pinocchio(browser, tmp_path, rng):
     arm = _urdf_arm()
     c = explorer_constants(arm)

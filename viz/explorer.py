@@ -3,7 +3,8 @@ and start of a planar two-link arm are sliders, and the motion is recomputed in 
 page on every change.
 
 The page is given the arm's constants of the general planar two-link form
-(:func:`explorer_constants`; ``explorer_dynamics.js`` holds the equations, an adaptive
+(:attr:`~twolink_pin.model.arm.Arm.planar`, :mod:`twolink_pin.model.planar`;
+``explorer_dynamics.js`` holds the equations, an adaptive
 Dormand-Prince 5(4) integrator with dense output, the energies and the ledger, the
 static equilibria and the natural frequencies), meshcat's scene of the arm (moved by
 ``liMi = placement R(axis, q)`` of its two joints) and the sliders' ranges.  Like the
@@ -24,13 +25,12 @@ from twolink_pin.checks import joint_vector
 from twolink_pin.errors import VizError
 from twolink_pin.model.arm import Arm
 from twolink_pin.model.parameters import Spring
+from twolink_pin.model.planar import FIELDS
 
 from .animation import pack
 from .html import PALETTE, document, write_page
 from .scene import NEGATIVE_COIL, NEUTRAL_COIL, POSITIVE_COIL, ArmScene
 
-#: The constants of the planar two-link form, in the kernels' order.
-FIELDS = ("m11_0", "a", "b", "delta", "s", "g1", "phi1", "g2", "phi2", "V0", "k1", "k2", "r1", "r2", "d1", "d2")
 RTOL = 1e-9  # the page's integrator: relative tolerance
 ATOL = 1e-12  # and absolute tolerance [rad, rad/s]
 #: Angles [rad] that differ by more than this between the page's tolerance and one 100x
@@ -42,28 +42,16 @@ PLOT_POINTS = 600  # per series at most: every plot is redrawn on each change
 
 
 def explorer_constants(arm: Arm) -> dict[str, float]:
-    """The constants of the planar two-link form of ``arm`` (:data:`FIELDS`), with its
-    springs and damping: from ``arm.planar`` when the arm has it, else from the
-    :class:`~twolink_pin.model.parameters.TwoLinkParameters` it was built from (the
-    compiled kernels' constants, with ``delta = phi1 = phi2 = V0 = 0`` and ``s = 1``).
+    """The constants of the planar two-link form of ``arm`` (``arm.planar``, in the
+    kernels' order :data:`twolink_pin.model.planar.FIELDS`), with its springs and damping.
 
     Raises:
-        VizError: the arm is neither (not on the compiled two-link path).
+        VizError: the arm is not on the compiled two-link path (``arm.fast_path`` says why).
     """
-    planar = getattr(arm, "planar", None)
-    if planar is not None:
-        return {name: float(getattr(planar, name)) for name in FIELDS}
-    p = arm.parameters
-    if p is None:
-        why = getattr(arm, "fast_path", "it was not built from TwoLinkParameters")
-        raise VizError(f"the spring explorer needs a planar two-link arm on the compiled path; {arm.source} is not: "
-                       f"{why}")
-    from twolink_pin.simulation.compiled.two_link import packed_arm
-
-    # The compiled kernels' constants of the paper's form: (m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2).
-    m11_0, a, b, g1, g2, k1, k2, r1, r2, d1, d2 = (float(x) for x in packed_arm(arm))
-    return {"m11_0": m11_0, "a": a, "b": b, "delta": 0.0, "s": 1.0, "g1": g1, "phi1": 0.0, "g2": g2, "phi2": 0.0,
-            "V0": 0.0, "k1": k1, "k2": k2, "r1": r1, "r2": r2, "d1": d1, "d2": d2}
+    if arm.planar is None:
+        raise VizError(f"the spring explorer needs a planar two-link arm on the compiled path; {arm.source} is not "
+                       f"({arm.fast_path})")
+    return {name: float(getattr(arm.planar, name)) for name in FIELDS}
 
 
 def joint_nodes(scene: ArmScene) -> list[dict]:
