@@ -9,6 +9,7 @@ import numpy as np
 from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
 
 MEASURE_RUNS = 20  # recomputations of 10 s timed in the page by --measure
+WARM_UP = 5  # untimed recomputations before them (the JavaScript engine compiles the hot code)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--t-final", default="10", metavar="T", help="duration [s] (default 10)")
     parser.add_argument("--measure", action="store_true",
                         help=f"open the page in headless Chromium and print how long recomputing 10 s takes "
-                             f"there (median and largest of {MEASURE_RUNS})")
+                             f"there (median, fastest and slowest of {MEASURE_RUNS})")
     add_arm_arguments(parser)
     parser.set_defaults(handler=run)
 
@@ -43,9 +44,11 @@ def measure(path: str) -> dict:
 
     from twolink_pin.viz.browser import Browser
 
-    script = (f"(() => {{ const x = window.twolinkExplorer; x.pause(); x.set({{t_final: 10}}); const ms = [];"
-              f" for (let i = 0; i < {MEASURE_RUNS}; i++) ms.push(x.recompute().total_ms);"
-              " ms.sort((a, b) => a - b); return {median: ms[ms.length >> 1], max: ms[ms.length - 1],"
+    script = (f"(() => {{ const x = window.twolinkExplorer; x.pause(); x.set({{t_final: 10}}); const ms = [], mo = [];"
+              f" for (let i = 0; i < {WARM_UP}; i++) x.recompute();"
+              f" for (let i = 0; i < {MEASURE_RUNS}; i++) {{ const t = x.recompute(); ms.push(t.total_ms);"
+              " mo.push(t.motion_ms); } ms.sort((a, b) => a - b); mo.sort((a, b) => a - b);"
+              " return {median: ms[ms.length >> 1], min: ms[0], max: ms[ms.length - 1], motion: mo[mo.length >> 1],"
               " steps: x.timing().steps}; })()")
     with Browser() as browser:
         browser.open(Path(path).resolve().as_uri())
@@ -67,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {args.html}: {size / 1e6:.2f} MB ({size} bytes); the spring explorer of {arm.source}")
     if args.measure:
         m = measure(args.html)
-        print(f"in headless Chromium: recomputing 10 s took {m['median']:.1f} ms (median of {MEASURE_RUNS}; "
-              f"largest {m['max']:.1f} ms; {m['steps']} steps)")
+        print(f"in headless Chromium: recomputing 10 s took {m['median']:.1f} ms (median of {MEASURE_RUNS} "
+              f"after {WARM_UP} untimed; fastest {m['min']:.1f} ms, slowest {m['max']:.1f} ms), of which the "
+              f"motion and its energies {m['motion']:.1f} ms ({m['steps']} steps)")
     return 0
