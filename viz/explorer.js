@@ -176,7 +176,7 @@
     var x = function (v) { return L + side * (v - lo) / (hi - lo); }, y = function (v) { return T + side * (hi - v) / (hi - lo); };
     var svg = el("svg", {viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": "equilibria"}, box);
     el("text", {x: L, y: 14, "class": "title"}, svg).textContent =
-      "Equilibria in q1, q2 [rad] (filled: stable, open: unstable, grey: degenerate) and the path";
+      "Equilibria (filled stable, open unstable, grey degenerate), path [rad]";
     var clip = el("clipPath", {id: "map-clip"}, el("defs", {}, svg));
     el("rect", {x: L, y: T, width: side, height: side}, clip);
     Plots.niceTicks(lo, hi, 6).forEach(function (v) {
@@ -195,7 +195,7 @@
     });
     el("rect", {x: L, y: T, width: side, height: side, "class": "frame"}, svg);
     var legend = el("text", {x: L + side + 10, y: T + 12, "class": "tick"}, svg);
-    legend.textContent = "q1 across, q2 up";
+    legend.textContent = "q1 across, q2 up";  // the plot is square: the legend sits right of it
   }
   function fmt(v, n) { return (+v).toPrecision(n || 4); }
   function describeStatics(eqs) {
