@@ -12,8 +12,26 @@ GOOD = dict(l1=1.0, l2=1.0, m1=1.0, m2=1.0, lc1=0.5, lc2=0.5, I1=0.1, I2=0.1)
 
 
 def test_paper_printed_reading_is_section_5() -> None:
-    p = TwoLinkParameters.paper()
+    p = TwoLinkParameters.paper("printed")
     assert (p.l1, p.l2, p.m1, p.m2, p.lc1, p.lc2, p.I1, p.I2, p.g) == (1, 1, 1, 1, 0.5, 0.5, 1, 1, 9.8)
+
+
+def test_paper_means_the_slender_rod_reading_the_results_came_from() -> None:
+    assert TwoLinkParameters.paper() == TwoLinkParameters.paper("slender-rod")
+    assert TwoLinkParameters.paper().I1 == 1.0 / 12.0
+
+
+@pytest.mark.parametrize("reading", ["printed", "slender-rod", "point-mass"])
+def test_a_paper_reading_is_labelled_by_its_name(reading: str) -> None:
+    assert TwoLinkParameters.paper(reading).label() == f"paper:{reading}"  # type: ignore[arg-type]
+
+
+def test_other_parameters_are_labelled_by_their_values() -> None:
+    moved = TwoLinkParameters.paper().replace(g=9.81)  # the paper's g is 9.8
+    assert moved.label() == ("parameters (l1=1, l2=1, m1=1, m2=1, lc1=0.5, lc2=0.5, I1=0.0833333, I2=0.0833333, "
+                             "g=9.81)")
+    assert TwoLinkParameters(**GOOD).label().startswith("parameters (l1=1, ") and "I1=0.1," in TwoLinkParameters(
+        **GOOD).label()
 
 
 def test_paper_slender_rod_reading_is_ml2_over_12() -> None:

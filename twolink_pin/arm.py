@@ -59,7 +59,8 @@ class Arm:
         urdf: The URDF text the arm was built from (as given, before any override).
         parameters: The :class:`TwoLinkParameters` the arm was built from, or ``None``
             when it came from a URDF (then it is not known to be the planar two-link arm).
-        source: Where the arm came from (a path, ``"erd:NAME"``, ``"<parameters>"`` ...).
+        source: Where the arm came from: a path, ``"erd:NAME"``, ``"<URDF text>"``, or for
+            parameters their :meth:`TwoLinkParameters.label` (``"paper:slender-rod"``).
     """
 
     def __init__(
@@ -174,7 +175,7 @@ class Arm:
 
     @property
     def source(self) -> str:
-        """Where the arm came from (a path, ``"erd:NAME"``, ``"<parameters>"`` ...)."""
+        """Where the arm came from (a path, ``"erd:NAME"``, ``"paper:slender-rod"`` ...)."""
         return self._source
 
     @property
@@ -192,9 +193,36 @@ class Arm:
         """True when the arm was built from :class:`TwoLinkParameters` (closed form applies)."""
         return self._parameters is not None
 
+    def inertials(self) -> str:
+        """The arm's inertial values in one line, per moving joint in order: the mass it
+        carries m [kg], the link length l to the next joint (or the tip) [m], the distance
+        lc to the carried centre of mass [m] and the centroidal inertia I about the joint
+        axis [kg m^2] (for the two-link arm: m1, m2, l1, l2, lc1, lc2, I1, I2)."""
+        joints = self.describe()
+        lengths = [self._link_length(self._model.getJointId(j.name)) for j in joints]
+        columns = (
+            ("m", [j.mass for j in joints], "kg"),
+            ("l", lengths, "m"),
+            ("lc", [float(np.linalg.norm(j.com)) for j in joints], "m"),
+            ("I", [float(np.asarray(j.axis) @ np.asarray(j.inertia) @ np.asarray(j.axis)) for j in joints], "kg m^2"),
+        )
+        return "; ".join(f"{name} = ({', '.join(f'{x:.4g}' for x in values)}) {unit}"
+                         for name, values, unit in columns)
+
+    def _link_length(self, jid: int) -> float:
+        """Distance [m] from joint ``jid`` to its first child joint, else to the tip frame
+        when the tip hangs on it, else NaN (a link with nothing after it)."""
+        for child in range(jid + 1, self._model.njoints):
+            if self._model.parents[child] == jid:
+                return float(np.linalg.norm(self._model.jointPlacements[child].translation))
+        tip = self._model.frames[self._tip_id]
+        if tip.parentJoint == jid:
+            return float(np.linalg.norm(tip.placement.translation))
+        return math.nan
+
     def __repr__(self) -> str:
         return (
-            f"Arm(source={self._source!r}, joints={list(self._joint_names)}, "
+            f"Arm(source={self._source!r}, {self.inertials()}, joints={list(self._joint_names)}, "
             f"stiffness={self._stiffness.tolist()}, rest_angles={self._rest.tolist()}, "
             f"damping={self._damping.tolist()}, gravity={self._gravity})"
         )
@@ -216,6 +244,9 @@ class Arm:
         ``springs`` and ``damping`` follow :func:`twolink_pin.load_arm`: a mapping joint
         name -> value changes only the joints it names; a sequence gives every joint.
         """
+        parameters = self._parameters
+        if parameters is not None and gravity is not None:
+            parameters = parameters.replace(g=resolve_gravity(gravity))
         return Arm(
             model=self._model.copy(),
             urdf=self._urdf,
@@ -227,10 +258,8 @@ class Arm:
             damping=resolve_damping(self._joint_names, self._damping, damping),
             gravity=self._gravity if gravity is None else resolve_gravity(gravity),
             tip_frame=self._tip_frame,
-            source=self._source,
-            parameters=None
-            if self._parameters is None
-            else (self._parameters if gravity is None else self._parameters.replace(g=float(gravity))),
+            source=self._source if parameters is None else parameters.label(),
+            parameters=parameters,
             package_dirs=self._package_dirs,
         )
 

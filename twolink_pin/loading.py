@@ -237,7 +237,7 @@ def load_arm(
     if isinstance(source, TwoLinkParameters):
         params = source if g is None else source.replace(g=g)
         text = twolink_urdf(params)
-        return _build(text, "<TwoLinkParameters>", springs=springs, damping=damping,
+        return _build(text, params.label(), springs=springs, damping=damping,
                       gravity=params.g, parameters=params, package_dirs=())
     if isinstance(source, os.PathLike):
         source = os.fspath(source)

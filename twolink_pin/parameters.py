@@ -23,6 +23,12 @@ InertiaReading = Literal["printed", "slender-rod", "point-mass"]
 #: running them all (``twolink reproduce``), not assumed.
 INERTIA_READINGS: tuple[InertiaReading, ...] = ("printed", "slender-rod", "point-mass")
 
+#: The reading ``TwoLinkParameters.paper()`` and the CLI's ``paper`` mean: the arm the
+#: paper's results came from.  ``twolink reproduce`` shows it is the slender-rod reading
+#: (its search of readings and tolerances finds the paper's numbers only there); the
+#: printed I = 1 kg m^2 is ``paper("printed")``, ``paper:printed`` on the command line.
+PAPER_READING: InertiaReading = "slender-rod"
+
 
 def inertia_reading(text: str) -> InertiaReading:
     """``text`` as one of :data:`INERTIA_READINGS`, else :class:`ParameterError` naming them."""
@@ -104,13 +110,14 @@ class TwoLinkParameters:
                 )
 
     @classmethod
-    def paper(cls, inertia: InertiaReading = "printed") -> TwoLinkParameters:
+    def paper(cls, inertia: InertiaReading = PAPER_READING) -> TwoLinkParameters:
         """The arm of the paper's Section 5: unit lengths and masses, lc = l/2, g = 9.8.
 
         Args:
             inertia: How to read the inertia, one of :data:`INERTIA_READINGS`:
-                ``"printed"`` (I = 1.0 kg m^2, as Section 5 says),
-                ``"slender-rod"`` (I = m l^2 / 12) or ``"point-mass"`` (I = 0).
+                ``"slender-rod"`` (I = m l^2 / 12, the default: the reading the paper's
+                results came from, :data:`PAPER_READING`), ``"printed"`` (I = 1.0 kg m^2,
+                as Section 5 says) or ``"point-mass"`` (I = 0).
         """
         l1 = l2 = 1.0
         m1 = m2 = 1.0
@@ -122,6 +129,15 @@ class TwoLinkParameters:
         else:  # "point-mass"
             i1 = i2 = 0.0
         return cls(l1=l1, l2=l2, m1=m1, m2=m2, lc1=0.5 * l1, lc2=0.5 * l2, I1=i1, I2=i2, g=9.8)
+
+    def label(self) -> str:
+        """A name for these parameters: ``"paper:READING"`` when they are exactly one of
+        the paper's readings (:meth:`paper`), else ``"parameters (l1=..., ..., g=...)"``
+        with every value (lengths [m], masses [kg], inertias [kg m^2], g [m/s^2])."""
+        for reading in INERTIA_READINGS:
+            if self == TwoLinkParameters.paper(reading):
+                return f"paper:{reading}"
+        return "parameters (" + ", ".join(f"{f.name}={getattr(self, f.name):.6g}" for f in fields(self)) + ")"
 
     def replace(self, **changes: float) -> TwoLinkParameters:
         """A copy with some fields changed (validated like a new instance)."""

@@ -30,7 +30,7 @@ class TrajectoryMetadata:
     Attributes:
         joint_names: Moving joints, in the order of the columns of ``q``.
         urdf: The URDF text of the arm (as given, before overrides).
-        source: Where the arm came from (path, ``"erd:NAME"``, ``"<TwoLinkParameters>"``).
+        source: Where the arm came from (path, ``"erd:NAME"``, ``"paper:slender-rod"``, ...).
         parameters: The two-link parameters as a dict, when the arm was built from them.
         stiffness: Spring stiffness per joint [N m/rad].
         rest_angles: Spring rest angle per joint [rad].
@@ -164,7 +164,7 @@ def _frozen(x: ArrayLike) -> FloatArray:
     return arr
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Trajectory:
     """Samples of one motion; arrays are read-only.
 
@@ -233,9 +233,13 @@ class Trajectory:
     def summary(self) -> str:
         """A text table: minimum, maximum, initial and final value of every quantity.
 
-        One row per joint quantity (``q[joint1] [rad]``, ...) and per energy term, then a
-        line with the solver, its outcome and the energy drift.
+        First the arm (its source, joints, gravity and :meth:`Arm.inertials`), then one row
+        per joint quantity (``q[joint1] [rad]``, ...) and per energy term, then a line
+        with the solver, its outcome and the energy drift.
         """
+        m = self.metadata
+        lines = [f"arm {m.source}; joints {', '.join(m.joint_names)}; gravity {m.gravity:g} m/s^2",
+                 f"inertia {self._inertials()}"]
         rows: list[tuple[str, np.ndarray]] = []
         for name, unit in (("q", "rad"), ("v", "rad/s"), ("a", "rad/s^2"), ("tau", "N m")):
             values = getattr(self, name)
@@ -244,10 +248,9 @@ class Trajectory:
         rows += [("dissipated [J]", self.dissipated), ("input_work [J]", self.input_work)]
         width = max(len(label) for label, _ in rows)
         head = f"{'quantity':<{width}}  {'min':>14} {'max':>14} {'initial':>14} {'final':>14}"
-        lines = [head, "-" * len(head)]
+        lines += [head, "-" * len(head)]
         for label, x in rows:
             lines.append(f"{label:<{width}}  {x.min():>14.6g} {x.max():>14.6g} {x[0]:>14.6g} {x[-1]:>14.6g}")
-        m = self.metadata
         lines.append(
             f"{len(self)} samples over [{self.t[0]:g}, {self.t[-1]:g}] s; {m.method} rtol={m.rtol:g} "
             f"atol={m.atol:g}; nfev={self.nfev}; success={self.success}; energy drift={self.energy_drift():.3e}"
@@ -255,6 +258,19 @@ class Trajectory:
         if not self.success:
             lines.append(f"solver: {self.message}")
         return "\n".join(lines)
+
+    def _inertials(self) -> str:
+        """The recorded arm's :meth:`Arm.inertials`, or why they cannot be had."""
+        try:
+            return self.arm().inertials()
+        except TrajectoryFileError as err:
+            return f"unknown ({err})"
+
+    def __repr__(self) -> str:
+        m = self.metadata
+        t = f"[{self.t[0]:g}, {self.t[-1]:g}] s" if len(self) else "no time"
+        return (f"Trajectory({len(self)} samples over {t}, arm={m.source!r}, {self._inertials()}, "
+                f"method={m.method!r}, rtol={m.rtol:g}, atol={m.atol:g}, success={self.success})")
 
     # ------------------------------------------------------------------ files and replay
     def arrays(self) -> dict[str, np.ndarray]:

@@ -83,24 +83,67 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
     return save_figure(fig, path)
 
 
+def grid_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The two joint axes [rad] of a two-joint pose grid (rows in ``meshgrid(..., indexing="ij")``
+    order, as :func:`~twolink_pin.analysis.motions.pose_grid` makes them), else ``None``."""
+    if q.ndim != 2 or q.shape[1] != 2:
+        return None
+    a, b = np.unique(q[:, 0]), np.unique(q[:, 1])
+    if a.size < 2 or b.size < 2 or a.size * b.size != q.shape[0]:
+        return None
+    grid = np.stack(np.meshgrid(a, b, indexing="ij"), axis=-1).reshape(-1, 2)
+    return (a, b) if np.array_equal(grid, q) else None
+
+
 def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
                  title: str) -> Path:
-    """Motor torque of each joint along the motion, one line per profile."""
+    """Motor torque of each joint along the motion, one line per profile; for a grid of
+    poses of two joints, a map over the two angles per joint and profile instead.  The
+    labels give each joint's RMS torque and, as the tables do, the RMS over both joints."""
+    motion = profiles[0].motion
+    axes_of_grid = None if motion.timed else grid_axes(np.asarray(motion.q))
+    if axes_of_grid is not None:
+        return _plot_torque_maps(profiles, path, joint_names, title, axes_of_grid)
     plt = _pyplot()
     nv = profiles[0].tau.shape[1]
     fig, axes = plt.subplots(nv, 1, figsize=(8, 2.6 * nv + 0.6), sharex=True, squeeze=False)
-    motion = profiles[0].motion
-    x = motion.t
+    x = motion.t if motion.timed else np.arange(1, len(motion) + 1)
     for i, ax in enumerate(axes[:, 0]):
         for p in profiles:
             ax.plot(x, p.tau[:, i], ".-" if not motion.timed else "-", ms=3,
-                    label=f"{p.label} (RMS {p.rms[i]:.3g} N m)")
+                    label=f"{p.label} (RMS {p.rms[i]:.3g} N m here, {p.rms_total:.3g} N m both joints)")
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_ylabel(f"{joint_names[i]} torque [N m]")
         ax.legend(loc="best", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time [s]" if motion.timed else "pose index")
+    axes[-1, 0].set_xlabel("time [s]" if motion.timed else "pose (in the order given)")
     fig.suptitle(f"{title}\n{motion.description}", fontsize=10)
+    return save_figure(fig, path)
+
+
+def _plot_torque_maps(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
+                      title: str, grid: tuple[np.ndarray, np.ndarray]) -> Path:
+    """One map per joint (rows) and profile (columns) of the torque holding each pose of a grid."""
+    plt = _pyplot()
+    a, b = grid
+    fig, axes = plt.subplots(2, len(profiles), figsize=(3.6 * len(profiles) + 1.2, 6.6), sharex=True, sharey=True,
+                             squeeze=False, layout="constrained")
+    extent = (a[0], a[-1], b[0], b[-1])
+    for i in range(2):
+        scale = max(float(np.max(np.abs(p.tau[:, i]))) for p in profiles) or 1.0
+        image = None
+        for j, p in enumerate(profiles):
+            ax = axes[i, j]
+            image = ax.imshow(p.tau[:, i].reshape(a.size, b.size).T, origin="lower", extent=extent, aspect="auto",
+                              cmap="RdBu_r", vmin=-scale, vmax=scale, interpolation="nearest")
+            ax.set_title((f"{p.label}: RMS {p.rms_total:.3g} N m (both joints)\n" if i == 0 else "")
+                         + f"{joint_names[i]}: RMS {p.rms[i]:.3g} N m", fontsize=9)
+            if i == 1:
+                ax.set_xlabel(f"{joint_names[0]} angle [rad]")
+            if j == 0:
+                ax.set_ylabel(f"{joint_names[1]} angle [rad]")
+        fig.colorbar(image, ax=list(axes[i]), label=f"{joint_names[i]} torque [N m]")
+    fig.suptitle(f"{title}\n{profiles[0].motion.description}", fontsize=10)
     return save_figure(fig, path)
 
 

@@ -22,7 +22,7 @@ from ..checks import json_compatible
 from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
 from ..loading import load_arm
 from ..numbers import parse_number as number
-from ._common import add_arm_arguments, arm_overrides, resolve_source
+from ._common import add_arm_arguments, add_source, arm_overrides, resolve_source
 from ._common import parse_vector as vector
 
 if TYPE_CHECKING:  # the analysis package is imported when a subcommand runs
@@ -137,7 +137,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None, *, max_samples
 
 def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
     """SOURCE, the arm overrides, ``--json OUT`` and (optionally) ``--plot OUT.png``."""
-    parser.add_argument("source", metavar="SOURCE", help="a URDF path, 'erd:NAME', or 'paper[:READING]'")
+    add_source(parser)
     add_arm_arguments(parser)
     parser.add_argument("--json", metavar="OUT.json", default=None, help="also write the results as JSON")
     if plot:
@@ -178,7 +178,8 @@ def write_json(path: str | os.PathLike, data: dict) -> Path:
 def arm_header(arm: Arm) -> list[str]:
     k = ", ".join(f"{x:g}" for x in arm.stiffness)
     q0 = ", ".join(f"{x:.4g}" for x in arm.rest_angles)
-    return [f"source   {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+    return [f"arm      {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+            f"inertia  {arm.inertials()}",
             f"springs  k = ({k}) N m/rad, rest angles q0 = ({q0}) rad; gravity {arm.gravity:g} m/s^2"]
 
 

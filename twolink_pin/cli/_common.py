@@ -14,14 +14,29 @@ import numpy as np
 
 from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
 from ..numbers import parse_number
-from ..parameters import Spring, TwoLinkParameters, inertia_reading
+from ..parameters import INERTIA_READINGS, PAPER_READING, Spring, TwoLinkParameters, inertia_reading
+
+#: What a SOURCE is, in every subcommand's ``--help``.
+SOURCE_HELP = (
+    "the arm: a URDF path, 'erd:NAME' (a robot of example-robot-data), 'paper' (the paper's Section 5 arm "
+    f"as its results were computed: the {PAPER_READING} reading, I = m l^2/12) or 'paper:READING' "
+    f"({', '.join(INERTIA_READINGS)}; 'paper:printed' is the text's I = 1 kg m^2)")
+
+
+def add_source(parser: argparse.ArgumentParser, *flags: str) -> None:
+    """The SOURCE argument (positional, or the option ``flags`` with no default)."""
+    if flags:
+        parser.add_argument(*flags, metavar="SOURCE", default=None, help=f"draw this arm instead of RUN's: {SOURCE_HELP}")
+    else:
+        parser.add_argument("source", metavar="SOURCE", help=SOURCE_HELP)
 
 
 def resolve_source(text: str) -> Any:
-    """A CLI SOURCE: ``paper`` / ``paper:READING`` give :class:`TwoLinkParameters`;
-    anything else (a path, ``erd:NAME``) is passed to :func:`load_arm` as it is."""
+    """A CLI SOURCE: ``paper`` (the :data:`PAPER_READING`) / ``paper:READING`` give
+    :class:`TwoLinkParameters`; anything else (a path, ``erd:NAME``) is passed to
+    :func:`load_arm` as it is."""
     if text == "paper" or text.startswith("paper:"):
-        reading = text.partition(":")[2] or "printed"
+        reading = text.partition(":")[2] or PAPER_READING
         return TwoLinkParameters.paper(inertia_reading(reading))
     return text
 

@@ -12,7 +12,7 @@ from ..errors import ExcitationWarning, IdentificationError, OutputPathError, Pa
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..loading import load_arm
-from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
+from ._common import _number, add_arm_arguments, add_source, arm_overrides, resolve_source
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -22,13 +22,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="identify springs, rest angles, damping, friction and base inertial parameters from a recorded motion",
         description=(
             "Least squares on Pinocchio's joint-torque regressor plus spring, damping and friction columns, reduced "
-            "to the base parameters. SOURCE (a URDF path, 'erd:NAME' or 'paper[:READING]') gives the arm's structure "
+            "to the base parameters. SOURCE gives the arm's structure "
             "and the values kept where the motion excites nothing. LOG is a .npz/.csv written by 'twolink simulate' "
             "or a CSV with columns 't [s]', 'q[JOINT] [rad]' and optionally 'tau[JOINT] [N m]'. A free motion "
             "fixes the parameters only up to a common factor: give one --known quantity that fixes it (a spring "
             "stiffness, a damping, a first moment such as mx2) or --inertia source."),
     )
-    parser.add_argument("source", metavar="SOURCE")
+    add_source(parser)
     parser.add_argument("log", metavar="LOG", help="recorded motion: .npz or .csv")
     parser.add_argument("--free", action="store_true", help="the motion had no motor torque (ignore any tau columns)")
     parser.add_argument("--known", action="append", default=[], metavar="NAME=VALUE",

@@ -12,7 +12,7 @@ from ..arm import Arm
 from ..energy import welded_gravity_energy
 from ..loading import load_arm
 from ..urdf_reader import WORLD_LINK, read_urdf
-from ._common import add_arm_arguments, arm_overrides
+from ._common import add_arm_arguments, add_source, arm_overrides
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -20,9 +20,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "info",
         help="show an arm's joints, inertias, springs, damping and static torque",
-        description="Print what the library reads from SOURCE (a URDF path, 'erd:NAME', or 'paper[:READING]').",
+        description="Print what the library reads from SOURCE.",
     )
-    parser.add_argument("source", metavar="SOURCE")
+    add_source(parser)
     add_arm_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.set_defaults(handler=run)
@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
             "warnings": [str(w.message) for w in caught],
         }, indent=2))
         return 0
-    print(f"source      {arm.source}")
+    print(f"arm         {arm.source}")
+    print(f"inertia     {arm.inertials()}")
     print(f"joints      {arm.nv}  (tip frame: {arm.tip_frame})")
     print(f"gravity     {arm.gravity:g} m/s^2 along world -z")
     print(f"total mass  {arm.total_mass():.6g} kg")

@@ -13,7 +13,7 @@ from ..errors import StateError, TrajectoryFileError
 from ..loading import load_arm
 from ..simulation import MATLAB_ODE45, METHODS, simulate
 from ..trajectory_io import SUFFIXES
-from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
+from ._common import _number, add_arm_arguments, add_source, arm_overrides, parse_vector, resolve_source
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad], the paper's Section 5 initial angles
 PAPER_T_FINAL = 10.0  # [s]
@@ -26,12 +26,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "simulate",
         help="integrate a motion from an initial state, print its summary and save it",
         description=(
-            "Simulate SOURCE (a URDF path, 'erd:NAME', or 'paper[:READING]') from (q0, v0) and save the "
+            "Simulate SOURCE from (q0, v0) and save the "
             "run as .npz or .csv. Defaults: the paper's run (q0 = pi/3, pi/4 for a two-joint arm, "
             "else zeros; v0 = 0; 10 s; 921 samples)."
         ),
     )
-    parser.add_argument("source", metavar="SOURCE")
+    add_source(parser)
     parser.add_argument("--q0", default=None, metavar="Q1,Q2,...", help="initial angles [rad], comma separated")
     parser.add_argument("--v0", default=None, metavar="V1,V2,...", help="initial velocities [rad/s]")
     parser.add_argument("--t-final", default=str(PAPER_T_FINAL), metavar="T", help="end time [s] (default 10)")
@@ -82,7 +82,6 @@ def run(args: argparse.Namespace) -> int:
     q0 = _state(args.q0, "--q0", arm.nv, q0_default)
     v0 = _state(args.v0, "--v0", arm.nv, np.zeros(arm.nv))
     trajectory = simulate(arm, q0, v0, t_final, samples=samples, method=args.method, rtol=rtol, atol=atol)
-    print(f"source {arm.source}; joints {', '.join(arm.joint_names)}; gravity {arm.gravity:g} m/s^2")
     print(trajectory.summary())
     trajectory.save(out)
     print(f"saved {out}")

@@ -21,6 +21,7 @@ from . import _Parser
 from ._common import (
     _number,
     add_arm_arguments,
+    add_source,
     arm_overrides,
     parse_vector,
     resolve_source,
@@ -56,11 +57,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     inner = parser.add_subparsers(dest="sweep_command", metavar="{run,show,plot}", parser_class=_Parser)
 
     run = inner.add_parser("run", help="run (or resume) a study", description=(
-        "Simulate every point of a grid / list / random samples from SOURCE (a URDF path, 'erd:NAME' or "
-        "'paper[:READING]') and store what --keep asks per motion in a Zarr store. Variables: qI, vI "
+        "Simulate every point of a grid / list / random samples from SOURCE "
+        "and store what --keep asks per motion in a Zarr store. Variables: qI, vI "
         "(initial angle [rad] / velocity [rad/s] of joint I), kI, q0I, dI (spring stiffness [N m/rad], "
         "rest angle [rad], damping [N m s/rad]), l1 l2 m1 m2 lc1 lc2 I1 I2 g (paper arm only)."))
-    run.add_argument("source", metavar="SOURCE")
+    add_source(run)
     add_arm_arguments(run)
     points = run.add_mutually_exclusive_group()
     points.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:N|NAME=A,B,..",

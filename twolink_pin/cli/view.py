@@ -6,7 +6,7 @@ import argparse
 import math
 
 from ..errors import StateError
-from ._common import stop_on_signals
+from ._common import add_source, stop_on_signals
 
 DEFAULT_TIMEOUT = 120.0  # [s] to wait for a browser
 # Options of the live viewer, which an offline page (--html) has no use for.
@@ -26,8 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument("run", metavar="RUN", help="saved trajectory (.npz or .csv)")
-    parser.add_argument("--source", metavar="SOURCE", default=None,
-                        help="draw this arm (URDF path, 'erd:NAME', 'paper[:READING]') instead of the one in RUN")
+    add_source(parser, "--source")
     parser.add_argument("--speed", type=float, default=None, metavar="X", help="playback speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", help="replay forever (Ctrl-C or SIGTERM stops)")
     parser.add_argument("--html", metavar="OUT.html", default=None, help="write an offline HTML page and exit")

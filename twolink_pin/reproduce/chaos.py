@@ -33,7 +33,7 @@ from ..compiled.two_link import packed_parameters
 from ..errors import SimulationError
 from ..simulation import MATLAB_ODE45, simulate
 from .figures import log_axis_values, new_figure, save_figure, time_axis
-from .paper import final_angles_text
+from .paper import PAPER_VALUES, final_angles_text
 from .runs import PAPER_Q0, PAPER_T_FINAL, PAPER_V0, Context, SectionResult
 
 RTOLS = tuple(10.0**-k for k in range(3, 13))  # 1e-3 (ode45's default) .. 1e-12
@@ -175,12 +175,15 @@ def section(ctx: Context) -> SectionResult:
         ax_div.semilogy(ref.t, PERTURBATION * np.exp(lam * ref.t), ":", color=line.get_color(), lw=1.2,
                         label=f"{reading}: 1e-9 exp({lam:.2f} t)")
         ax_lya.plot(lya_t, running, style, ms=3, label=f"{reading} ({lam:.2f} 1/s at 10 s)")
+    mark_paper(ctx.results.get("forensics"), ax_q1, ax_q2, ax_e)
     for ax, name in ((ax_q1, "q1(10 s) [rad]"), (ax_q2, "q2(10 s) [rad]")):
         ax.set_ylabel(name)
     ax_e.set_ylabel("max |E(t) - E(0)| [J]")
-    ax_e.set_xlabel("relative tolerance rtol of MATLAB's ode45 (atol = 1e-3 rtol)")
+    ax_e.set_xlabel("relative tolerance rtol of MATLAB's ode45 (lines: atol = 1e-3 rtol)")
+    ax_e.set_xticks(RTOLS, [f"1e-{round(-math.log10(r))}" for r in RTOLS])
+    ax_e.minorticks_off()
     ax_e.invert_xaxis()
-    ax_q1.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=3, frameon=False, fontsize="small")
+    ax_q1.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=2, frameon=False, fontsize="small")
     fig_tol.suptitle("Final angles and energy drift against solver tolerance\n"
                      "(left: MATLAB ode45's default rtol = 1e-3)", fontsize="medium")
     files.append(save_figure(fig_tol, ctx.out_dir / "chaos_tolerance.png"))
@@ -195,6 +198,25 @@ def section(ctx: Context) -> SectionResult:
     fig_lya.suptitle("Largest Lyapunov exponent (variational equations, Benettin)", fontsize="medium")
     files.append(save_figure(fig_lya, ctx.out_dir / "chaos_lyapunov.png"))
     return SectionResult(_markdown(data, [p.name for p in files], ctx.results.get("forensics")), data, files)
+
+
+def mark_paper(forensics: dict[str, Any] | None, ax_q1: Any, ax_q2: Any, ax_e: Any) -> None:
+    """The paper's final angles (dotted lines) and, when the forensics section found or
+    came closest to the paper's setting, that setting's own run (a star at its RelTol:
+    its AbsTol is not 1e-3 RelTol, so it is not a point of the lines)."""
+    for ax, value in zip((ax_q1, ax_q2), PAPER_VALUES["q_final"]):
+        ax.axhline(value, color="black", ls=":", lw=1.2, label="paper's final angle")
+    if forensics is None:
+        return
+    row = forensics["found"] or forensics["closest"]
+    label = (f"ode45 at the paper's setting (RelTol {row['rtol']:.0e}, AbsTol {row['atol']:.0e}), {row['reading']}"
+             if forensics["found"] else f"closest setting searched (RelTol {row['rtol']:.0e}, AbsTol "
+             f"{row['atol']:.0e}), {row['reading']}")
+    for ax, name in ((ax_q1, "q1(10 s)"), (ax_q2, "q2(10 s)")):
+        ax.plot([row["rtol"]], [row["values"][name]], "*", color="crimson", ms=13, mec="black", label=label,
+                zorder=5)
+    drift = forensics["comparison"]["energy"]["max_drift_J"]
+    ax_e.plot([row["rtol"]], [drift], "*", color="crimson", ms=13, mec="black", zorder=5)
 
 
 def lead(forensics: dict[str, Any] | None) -> str:
@@ -220,6 +242,12 @@ def lead(forensics: dict[str, Any] | None) -> str:
 def _markdown(data: dict[str, Any], names: list[str], forensics: dict[str, Any] | None = None) -> str:
     lines = ["## Why the final angles depend on the solver", "", lead(forensics), "",
              "### Final angles against the tolerance of MATLAB's ode45 (atol = 1e-3 rtol, as its defaults)", ""]
+    row = None if forensics is None else forensics["found"] or forensics["closest"]
+    if row is not None and not math.isclose(row["atol"], ATOL_RATIO * row["rtol"]):
+        lines += [f"The paper's setting (RelTol {row['rtol']:.0e}, AbsTol {row['atol']:.0e}) is not on this line "
+                  f"(its AbsTol is {row['atol'] / row['rtol']:.0e} RelTol): its final angles "
+                  f"({row['values']['q1(10 s)']:.4f}, {row['values']['q2(10 s)']:.4f}) rad are the star on "
+                  "chaos_tolerance.png, the paper's the dotted lines.", ""]
     readings = list(data["readings"])
     lines.append("| rtol | " + " | ".join(f"{r}: q1, q2 (10 s) [rad] | {r}: max abs(E - E0) [J]" for r in readings)
                  + " |")

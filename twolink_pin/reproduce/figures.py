@@ -138,7 +138,11 @@ def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True, beside: 
     legend(ax, ncol=4)
     files.append(save_figure(fig, out_dir / f"fig3_velocities_{run.name}.png"))
 
-    fig, (ax,) = new_figure()
+    fig = Figure(figsize=(8.0, 6.4), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, drift_ax = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
+    for a in (ax, drift_ax):
+        a.grid(True, alpha=0.3)
     plot_energies(ax, tr, springs=springs)
     if beside is not None:
         ax.plot(beside.t, beside.energy.total, "--", color="grey", lw=1.2, label="accurate total E")
@@ -147,11 +151,26 @@ def paper_figures(run: Run, out_dir: Path, *, paper_marks: bool = True, beside: 
                    label="paper's max T")
         ax.axhline(PAPER_VALUES["gravity_range"][0], color=ENERGY_COLOURS["potential"], ls=":", lw=1.2,
                    label="paper's min V")
-    time_axis(ax, tr)
+    plot_energy_drift(drift_ax, tr, beside)
+    time_axis(drift_ax, tr)
     fig.suptitle(f"Total, kinetic and potential energy ({tag.format(4)})\n{run.label}", fontsize="medium")
     legend(ax, ncol=3)
     files.append(save_figure(fig, out_dir / f"fig4_energies_{run.name}.png"))
     return files
+
+
+def plot_energy_drift(ax: Axes, trajectory: Trajectory, beside: Trajectory | None = None) -> None:
+    """The energy ledger's error against time [J]: E(t) - E(0), plus the energy damping took
+    out and minus the input's work when there are any (:meth:`Trajectory.energy_balance`);
+    zero for an exact solution.  Its own axis, so that a drift of 0.1 J shows beside 60 J."""
+    ledger = bool(np.any(trajectory.dissipated) or np.any(trajectory.input_work))
+    label = "E(t) - E(0) + dissipated - input work" if ledger else "E(t) - E(0)"
+    ax.plot(trajectory.t, trajectory.energy_balance(), color=ENERGY_COLOURS["total"], lw=1.2, label=label)
+    if beside is not None:
+        ax.plot(beside.t, beside.energy_balance(), "--", color="grey", lw=1.2, label="accurate solution")
+    ax.axhline(0.0, color="grey", lw=0.6)
+    ax.set_ylabel("energy drift [J]")
+    ax.legend(loc="best", frameon=False, fontsize="small")
 
 
 def comparison_figure(runs: Sequence[Run], quantity: str, path: Path, title: str) -> Path:
