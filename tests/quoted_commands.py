@@ -21,8 +21,13 @@ import argparse
 import re
 import shlex
 from dataclasses import dataclass
+from pathlib import Path
 
-from twolink_pin.cli import build_parser
+import pytest
+
+from twolink_pin.cli import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
 
 PLACEHOLDER = re.compile(r"(?<![A-Za-z0-9_.:/=-])[A-Z][A-Z0-9_]{2,}(?![a-z])|[|\[\]]")
 INLINE = re.compile(r"`(twolink [^`]+)`(\s*<!--\s*long:\s*(.*?)\s*-->)?", flags=re.S)
@@ -101,3 +106,27 @@ def long_reason_holds(command: Quoted) -> bool:
     kind = command.long.split()[0].rstrip(",;:")
     check = LONG_REASONS.get(kind)
     return check is not None and bool(check(parse(command.argv)))
+
+
+def synopsis_holds(command: Quoted) -> bool:
+    """Whether a synopsis's subcommand exists and takes every option it names."""
+    parser, options = options_of(command.argv)
+    return all(option in parser._option_string_actions for option in options)
+
+
+def run_as_printed(folder: Path, commands: list[Quoted], monkeypatch: pytest.MonkeyPatch) -> int:
+    """Check every command of one document in order in ``folder`` (the repository's urdf/
+    beside them): run each runnable one (exit 0), parse each long one and check its
+    reason, check each synopsis's options.  Returns how many ran."""
+    (folder / "urdf").symlink_to(ROOT / "urdf")
+    monkeypatch.chdir(folder)
+    ran = 0
+    for command in commands:
+        if command.synopsis:
+            assert synopsis_holds(command), f"{command.where}: '{command.text}' names an option its command lacks"
+        elif command.long is not None:
+            assert long_reason_holds(command), f"{command.where}: '{command.text}' marked 'long: {command.long}'"
+        else:
+            assert main(command.argv) == 0, f"{command.where}: '{command.text}' failed"
+            ran += 1
+    return ran

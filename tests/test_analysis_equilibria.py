@@ -22,7 +22,7 @@ from twolink_pin.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 def test_two_link_without_springs_finds_exactly_the_closed_form_equilibria():

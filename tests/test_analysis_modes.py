@@ -24,7 +24,7 @@ from twolink_pin.time_step import rk4_amplification
 
 from .analysis_models import pendulum_urdf
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 UPRIGHT = np.array([math.pi / 2, 0.0])
 
 

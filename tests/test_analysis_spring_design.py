@@ -12,7 +12,7 @@ from twolink_pin import closed_form as cf
 from twolink_pin.analysis import design_springs, pose_grid, quintic, sinusoid
 from twolink_pin.shipped import PAPER_SPRINGS
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 def _grid_minimum(motion, joint, k_range, q0_range, n=201, levels=3):

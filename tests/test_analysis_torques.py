@@ -21,7 +21,7 @@ from twolink_pin.analysis.torques import positive_part_integral
 from twolink_pin.shipped import PAPER_SPRINGS
 from twolink_pin.simulation import simulate
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 def _fd(x, t):

@@ -106,7 +106,7 @@ def test_forward_dynamics_derivatives_match_finite_differences(rng) -> None:
 
 def test_derivatives_include_the_spring_and_damper() -> None:
     # With gravity off and the arm at rest, da/dq = -M^-1 K and da/dv = -M^-1 D exactly.
-    p = TwoLinkParameters.paper().replace(g=0.0)
+    p = TwoLinkParameters.paper("printed").replace(g=0.0)
     arm = load_arm(p, springs=[Spring(7.0, 0.4), Spring(3.0, -0.2)], damping=[0.5, 1.5])
     q = np.array([0.4, -0.2])
     da_dq, da_dv, minv = arm.forward_dynamics_derivatives(q, np.zeros(2))

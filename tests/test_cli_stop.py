@@ -34,7 +34,7 @@ STATUS = {signal.SIGINT: (130, "interrupted"), signal.SIGTERM: (143, "terminated
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     """A 0.3 s motion saved as .npz (its readout runs from t = 0.00 s to t = 0.30 s)."""
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     path = tmp_path_factory.mktemp("stop") / "run.npz"
     simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 0.3, samples=31).save(path)
     return str(path)

@@ -177,7 +177,7 @@ def test_threads_and_kernel_calls_do_not_change_the_result():
 
 
 def test_the_python_wrapper_keeps_the_kernel_contract():
-    c = packed_parameters(TwoLinkParameters.paper())
+    c = packed_parameters(TwoLinkParameters.paper("printed"))
     q0 = np.zeros((2, 2))
     out = integrate(c, q0, q0, method="euler", steps=4, stride=2, t_final=0.004)
     assert out.q.shape == (3, 2, 2) and out.energy.shape == (4, 3, 2) and out.finite.all()
@@ -193,13 +193,13 @@ def test_the_python_wrapper_keeps_the_kernel_contract():
 
 
 def test_progress_bar_on_the_compiled_path(capsys):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     simulate_batch(arm, np.zeros((3, 2)), np.zeros((3, 2)), 0.01, dt=1e-3, progress=True, chunk_size=2)
     assert "compiled rk4" in capsys.readouterr().err
 
 
 def test_errors_name_what_the_compiled_backend_cannot_do():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     q0 = np.zeros((2, 2))
     with pytest.raises(StateError, match="backend 'compiled' cannot run this batch: .* is not the planar two-link arm"):
         simulate_batch(load_arm(arm.urdf), q0, q0, 0.01, dt=1e-3, backend="compiled")

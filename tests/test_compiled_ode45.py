@@ -72,7 +72,7 @@ def test_the_papers_run_through_the_compiled_solver():
 
 
 def test_bad_input_is_refused():
-    c = packed_parameters(TwoLinkParameters.paper())
+    c = packed_parameters(TwoLinkParameters.paper("printed"))
     y0 = [1.0, 0.5, 0.0, 0.0]
     for kwargs in ({"tspan": [0, 1, 2]}, {"tspan": [1, 1]}, {"y0": [1, 2, 3]}, {"y0": [math.nan, 0, 0, 0]},
                    {"rtol": 0}, {"atol": -1}, {"refine": 0}, {"max_step": 0}, {"equations": "typeset"}):

@@ -76,7 +76,7 @@ def test_the_offline_page_plots_the_torques_of_a_controlled_run_only(tmp_path):
     from twolink_pin import TwoLinkParameters, load_arm, simulate
     from twolink_pin.viz.html import plot_data
 
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     driven = simulate(arm, [0.3, 0.2], [0.0, 0.0], 1.0, samples=11, torque=JointPD(arm, [0.5, 0.5], kp=50.0, kd=5.0))
     plots = {p["title"]: p for p in plot_data(driven)["plots"]}
     torques = plots["Motor torques tau"]

@@ -18,7 +18,7 @@ from twolink_pin.urdf_writer import twolink_urdf
 
 def _bad_urdf(joint: str = "joint1") -> str:
     """A URDF urdfdom refuses, printing why: a revolute limit without an effort."""
-    good = twolink_urdf(TwoLinkParameters.paper())
+    good = twolink_urdf(TwoLinkParameters.paper("printed"))
     bad = good.replace('<joint name="joint1" type="continuous">',
                        '<joint name="joint1" type="revolute"><limit lower="-1" upper="1"/>', 1)
     assert bad != good

@@ -7,21 +7,20 @@ from pathlib import Path
 
 import pytest
 
-from tests.quoted_commands import Quoted, long_reason_holds, options_of, parse, quoted, with_marks
-from twolink_pin.cli import main
+from tests.quoted_commands import (
+    ROOT,
+    Quoted,
+    long_reason_holds,
+    parse,
+    quoted,
+    run_as_printed,
+    synopsis_holds,
+    with_marks,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 ALL = with_marks([q for doc in DOCS for q in quoted(doc.read_text(encoding="utf-8"), doc.name)])
 RUN = [c for c in ALL if not c.synopsis and c.long is None]
-
-
-def run_in(folder: Path, commands: list[Quoted], monkeypatch: pytest.MonkeyPatch) -> None:
-    """Run ``commands`` in order in ``folder`` (the repository's urdf/ beside them), each exit 0."""
-    (folder / "urdf").symlink_to(ROOT / "urdf")
-    monkeypatch.chdir(folder)
-    for command in commands:
-        assert main(command.argv) == 0, f"{command.where}: '{command.text}' failed"
 
 
 def test_the_documents_quote_commands_and_most_run() -> None:
@@ -32,7 +31,7 @@ def test_the_documents_quote_commands_and_most_run() -> None:
 @pytest.mark.parametrize("doc", [d.name for d in DOCS])
 def test_commands_run_as_printed(doc: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     commands = [c for c in RUN if c.where == doc]
-    run_in(tmp_path, commands, monkeypatch)
+    assert run_as_printed(tmp_path, commands, monkeypatch) == len(commands)
 
 
 @pytest.mark.parametrize("command", [c for c in ALL if c.long is not None], ids=lambda c: c.text[:60])
@@ -42,9 +41,7 @@ def test_a_long_command_parses_and_its_mark_says_why(command: Quoted) -> None:
 
 @pytest.mark.parametrize("command", [c for c in ALL if c.synopsis], ids=lambda c: c.text[:60])
 def test_a_synopsis_names_a_subcommand_and_options_that_exist(command: Quoted) -> None:
-    parser, options = options_of(command.argv)
-    for option in options:
-        assert option in parser._option_string_actions, f"{command.where}: '{command.text}': no {option}"
+    assert synopsis_holds(command), f"{command.where}: '{command.text}' names an option its command lacks"
 
 
 DOC = """Run `twolink simulate paper --out a.npz`, or `twolink reproduce --out r` <!-- long: minutes -->.
@@ -78,3 +75,8 @@ def test_a_long_mark_must_be_true_of_its_command() -> None:
     assert not long_reason_holds(Quoted("twolink reproduce", "d", "slow"))  # not a reason this test knows
     with pytest.raises(AssertionError, match="does not parse"):
         parse(["optimal", "paper", "--task", "swing-up:2"])  # --out is required
+
+
+def test_a_synopsis_must_name_options_that_exist() -> None:
+    assert synopsis_holds(Quoted("twolink identify SOURCE LOG --out x.urdf --known K", "d", None))
+    assert not synopsis_holds(Quoted("twolink identify SOURCE LOG --outfile x.urdf", "d", None))

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from tests.quoted_commands import quoted, run_as_printed, with_marks
 from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, closed_form, load_arm, simulate
 from twolink_pin.cli import main
 from twolink_pin.matlab import ode45
@@ -278,3 +279,12 @@ def test_the_energy_inconsistency_is_the_runs_drift(doc):
     accurate = simulate(load_arm(p), Q0, (0, 0), 10.0, t_eval=run.t)
     ea = closed_form.energy(p, accurate.q, accurate.v)
     assert abs(ea.kinetic.max() - (ea.total[0] - ea.gravity.min())) < 1e-6
+
+
+def test_the_reports_commands_run_as_printed(result, tmp_path, monkeypatch):
+    """Every command report.md quotes runs as printed (or, marked long, parses and says why)."""
+    commands = with_marks(quoted((result.out_dir / "report.md").read_text(), "report.md"))
+    assert len(commands) >= 7
+    assert any(c.long and c.text.startswith("twolink optimal ") for c in commands) == bool(
+        importlib.util.find_spec("crocoddyl"))
+    assert run_as_printed(tmp_path, commands, monkeypatch) >= 5

@@ -80,22 +80,45 @@ def test_the_verdict_follows_the_table():
     hit = forensics.summarise([_row(rtol=1e-3, atol=1e-6, shift=2e-3), _row()])
     assert hit["found"]["rtol"] == 1e-4
     text = forensics.verdict(hit)
-    assert text.startswith("**The paper's numbers are ode45 with RelTol = 1e-04, AbsTol = 1e-08")
-    assert "the only one" in text and "1 + 4 x 230 steps" in text
+    assert text.startswith("Of 2 settings searched, ode45 with RelTol = 1e-04, AbsTol = 1e-08")
+    assert "it is the only setting that does." in text and "1 + 4 x 230 steps" in text
+    assert "both forms" not in text
+    assert forensics.headline(hit).startswith("the paper's numbers are ode45 with RelTol = 1e-04")
     miss = forensics.summarise([_row(rtol=1e-3, atol=1e-6, shift=2e-3), _row(shift=5e-4), _row(samples=917)])
     assert miss["found"] is None
     text = forensics.verdict(miss)
     assert text.startswith("**No setting of the 3 searched reproduces")
     assert "RelTol = 1e-04" in text and "5 units" in text  # the closest 921-sample row
     assert "RelTol = 1e-03" not in text
-    two = forensics.summarise([_row(), _row(equations="printed")])
-    assert "the first of 2" in forensics.verdict(two)
 
 
-def test_arm_or_solver_is_decided_by_the_accurate_value():
-    assert forensics.arm_or_solver(10.7907, 10.79072).startswith("property of the arm (the accurate")
-    assert "to 0.21 %" in forensics.arm_or_solver(10.7907, 10.7683)
-    assert forensics.arm_or_solver(-30.5479, -23.0916).startswith("artefact of the solver settings (24.4 %")
+def test_two_forms_of_one_setting_are_said_to_be_one_setting():
+    two = forensics.summarise([_row(), _row(equations="printed")], {"slender-rod": 3.6e-15})
+    text = forensics.verdict(two)
+    assert "it is the only setting that does." in text
+    assert "both forms of the equations searched" in text and "within 3.6e-15 rad/s^2" in text
+    assert "the search's 2 reproducing rows are this one setting" in text
+    other = forensics.summarise([_row(), _row(equations="printed"), _row(atol=1e-9)])
+    text = forensics.verdict(other)
+    assert "it is the first of 2 settings that do (the others: slender-rod, RelTol 1e-04, AbsTol 1e-09)" in text
+    assert "the search's 3 reproducing rows" not in text  # not one setting
+
+
+def test_a_number_reached_after_the_runs_part_is_the_solvers():
+    """The verdict turns on when the paper's run reaches the number against when it
+    parts from the accurate solution, and says the difference in the number's unit."""
+    before = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=2.07, parted_s=4.51)
+    after = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=6.18, parted_s=4.51)
+    assert before.startswith("property of the arm: reached at t = 2.07 s, before the runs part; +0.3116 J")
+    assert after.startswith("artefact of the solver settings: the paper's run reaches it at t = 6.18 s, after it "
+                            "parted from the accurate solution (t = 4.51 s); +0.3116 J")
+    never = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=6.18, parted_s=None)
+    assert never.startswith("property of the arm")
+    final = forensics.arm_or_solver("q1(10 s)", -9.8314, 9.4850, reached_s=10.0, parted_s=4.51)
+    assert final.startswith("artefact") and "-19.3164 rad from the accurate solution's 9.4850 rad" in final
+    assert "%" not in final
+    assert forensics.arm_or_solver("max q1'", 10.7907, 10.79072, 2.06, 4.51).endswith("gives the printed digits")
+    assert "+0.0224 rad/s" in forensics.arm_or_solver("max q1'", 10.7907, 10.7683, 2.06, 4.51)
 
 
 def _forensics_data(found: bool):
@@ -123,7 +146,8 @@ def test_chaos_and_errata_sentences_follow_the_forensics():
     assert "explains" not in errata.erratum_5(unexplained, chaos_data, {})
     assert "depend on the solver" in errata.erratum_5(no, chaos_data, {})
     assert "No ode45 setting searched reproduced them" in errata.erratum_5(no, chaos_data, {})
-    assert verdict(yes, "slender-rod").startswith("**Result: The paper's numbers are ode45")
+    assert verdict(yes, "slender-rod").startswith("**Result: the paper's numbers are ode45")
+    assert forensics.verdict(yes) not in verdict(yes, "slender-rod")  # said once, in its own words
     assert "no ode45 setting searched reproduced its digits" in verdict(no, "slender-rod")
     assert verdict(no, None).startswith("**Result: no reading")
 

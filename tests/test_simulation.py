@@ -120,13 +120,13 @@ def test_sampled_accelerations_and_energies_are_the_arms():
 
 
 def test_samples_are_evenly_spaced_and_include_both_ends():
-    tr = simulate(load_arm(TwoLinkParameters.paper()), Q0, (0, 0), 10.0, samples=921)
+    tr = simulate(load_arm(TwoLinkParameters.paper("printed")), Q0, (0, 0), 10.0, samples=921)
     assert np.array_equal(tr.t, np.linspace(0.0, 10.0, 921))
     assert np.array_equal(tr.q[0], Q0) and tr.message.startswith("The solver successfully")
 
 
 def test_non_finite_torque_stops_the_run_naming_time_and_quantity():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(SimulationError, match=r"t = 0\.5\d* s: tau became non-finite") as info:
         simulate(arm, (0, 0), (0, 0), 2.0, torque=lambda t, q, v: np.array([np.inf if t > 0.5 else 0.0, 0.0]))
     err = info.value
@@ -137,7 +137,7 @@ def test_non_finite_torque_stops_the_run_naming_time_and_quantity():
 
 
 def test_a_solver_that_gives_up_reports_success_false_without_nan():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     # tau1 = 50 v1^3 makes v1 blow up in finite time: RK45 cannot get past it.
     tr = simulate(arm, (0, 0), (1, 0), 2.0, method="RK45", rtol=1e-6, atol=1e-9,
                   torque=lambda t, q, v: np.array([50.0 * v[0] ** 3, 0.0]))
@@ -160,13 +160,13 @@ def test_a_solver_that_gives_up_reports_success_false_without_nan():
     ],
 )
 def test_bad_arguments_raise_state_error(kwargs, match):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(StateError, match=match):
         simulate(arm, (0, 0), (0, 0), 2.0, **kwargs)
 
 
 def test_bad_initial_state_and_time_raise_state_error():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(StateError, match=r"q0 must have shape \(2,\)"):
         simulate(arm, (0, 0, 0), (0, 0), 1.0)
     with pytest.raises(StateError, match="v0 has non-finite entries at joint"):

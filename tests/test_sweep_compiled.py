@@ -54,7 +54,7 @@ def test_a_study_runs_on_the_compiled_kernels_and_agrees_with_the_numpy_path(bac
 
 
 def test_a_spring_study_without_observers_runs_compiled(backends):
-    arm = load_arm(TwoLinkParameters.paper(), springs=[Spring(30.0, 0.5), None])
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs=[Spring(30.0, 0.5), None])
     study = grid_study(arm, ["v1=-3:3:5"], t_final=0.5, dt=0.01, keep=["final_state"])
     out = compute_points(study, *_all_points(study))
     assert backends == ["compiled"] and out["final_q"].shape == (5, 2) and np.all(np.isfinite(out["final_q"]))

@@ -25,7 +25,7 @@ from twolink_pin.sweep.grid import (
     region_shape,
 )
 
-ARM = load_arm(TwoLinkParameters.paper())
+ARM = load_arm(TwoLinkParameters.paper("printed"))
 
 
 def test_range_axis_is_linspace_with_both_ends():
@@ -155,7 +155,7 @@ def test_study_refuses_bad_times_and_quantities():
 
 def test_study_identity_follows_its_description():
     a = grid_study(ARM, ["q1=0:1:4", "q2=0:1:3"], t_final=1.0, dt=0.01)
-    b = grid_study(load_arm(TwoLinkParameters.paper()), ["q1=0:1:4", "q2=0:1:3"], t_final=1.0, dt=0.01)
+    b = grid_study(load_arm(TwoLinkParameters.paper("printed")), ["q1=0:1:4", "q2=0:1:3"], t_final=1.0, dt=0.01)
     assert a.study_id == b.study_id
     assert Study.from_description(a.description()).study_id == a.study_id
     changed = [

@@ -13,7 +13,7 @@ from twolink_pin import ParameterError, TwoLinkParameters, load_arm
 from twolink_pin.sweep import StoreError, SweepStore, grid_study, plot_map
 from twolink_pin.sweep.plots import _component, _grid_slice
 
-ARM = load_arm(TwoLinkParameters.paper())
+ARM = load_arm(TwoLinkParameters.paper("printed"))
 
 
 def _store(tmp_path, axes, keep=("flip_time",)):

@@ -80,7 +80,7 @@ def _event_flip_times(p: TwoLinkParameters, q0, t_final: float) -> np.ndarray:
 
 
 def test_flip_times_agree_with_scipy_event_location():
-    p = TwoLinkParameters.paper()
+    p = TwoLinkParameters.paper("printed")
     arm = load_arm(p)
     study = grid_study(arm, ["q1=0.2,0.6,2.6", "q2=-0.4,0.0,0.4"], t_final=3.0, dt=1e-3, keep=["flip_time"])
     values = study.space.values(study.region((0, 0)))
@@ -96,7 +96,7 @@ def test_flip_times_agree_with_scipy_event_location():
 
 
 def test_peak_velocity_is_the_max_over_every_step():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     q0 = np.array([[0.3, 1.0], [-1.0, 2.0]])
     v0 = np.array([[0.5, 0.0], [0.0, -3.0]])
     observer = StepObserver(q0, v0, flips=False)
@@ -106,7 +106,7 @@ def test_peak_velocity_is_the_max_over_every_step():
 
 
 def test_energy_drift_is_the_largest_departure_from_the_initial_energy():
-    p = TwoLinkParameters.paper()
+    p = TwoLinkParameters.paper("printed")
     arm = load_arm(p)
     study = grid_study(arm, ["q1=0.2,1.0"], t_final=2.0, dt=0.02, keep=["energy_drift", "final_state"], samples=11,
                        q0=[0.0, 0.7])

@@ -27,7 +27,7 @@ from twolink_pin.sweep import (
     run_study,
 )
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 ARM = load_arm(PAPER)
 KEEP = ["flip_time", "final_state", "peak_velocity"]
 
@@ -147,7 +147,7 @@ def test_an_unreachable_scheduler_is_a_cluster_error(tmp_path):
 
 def test_cli_runs_shows_and_plots_a_study_on_its_own_local_cluster(tmp_path, capsys):
     store = tmp_path / "cli.zarr"
-    args = ["sweep", "paper", "--grid", "q1=-3:3:6", "--grid", "q2=-3:3:5", "--t-final", "1", "--dt", "0.01",
+    args = ["sweep", "paper:printed", "--grid", "q1=-3:3:6", "--grid", "q2=-3:3:5", "--t-final", "1", "--dt", "0.01",
             "--keep", "flip_time,final_state", "--store", str(store), "--workers", "1", "--chunk", "10",
             "--no-progress"]
     assert main(args) == 0

@@ -11,7 +11,7 @@ from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.sweep import StoreError, SweepStore, grid_study
 from twolink_pin.sweep import store as store_module
 
-ARM = load_arm(TwoLinkParameters.paper())
+ARM = load_arm(TwoLinkParameters.paper("printed"))
 
 
 def _study(**kwargs):

@@ -63,7 +63,7 @@ def test_parameters_round_trip_through_the_urdf_exactly(rng) -> None:
 
 
 def test_springs_and_damping_are_read_from_urdf_tags() -> None:
-    text = twolink_urdf(TwoLinkParameters.paper(), springs=[Spring(3.5, 0.25), None], damping=[None, 0.75])
+    text = twolink_urdf(TwoLinkParameters.paper("printed"), springs=[Spring(3.5, 0.25), None], damping=[None, 0.75])
     arm = load_arm(text)
     assert arm.springs == (Spring(3.5, 0.25), Spring(0.0, 0.0))
     np.testing.assert_array_equal(arm.damping, [0.0, 0.75])
@@ -80,23 +80,23 @@ def test_overrides_replace_urdf_values_by_name_or_sequence() -> None:
     arm = load_arm(path, springs=[None, Spring(2.0)], damping=[0.1, 0.2], gravity=3.0)
     assert arm.springs == (Spring(0.0), Spring(2.0))
     assert arm.gravity == 3.0
-    expected = cf.gravity_torque(TwoLinkParameters.paper().replace(g=3.0), [0, 0])
+    expected = cf.gravity_torque(TwoLinkParameters.paper("printed").replace(g=3.0), [0, 0])
     np.testing.assert_allclose(arm.gravity_torque([0.0, 0.0]), expected)
 
 
 def test_override_errors_name_the_joint() -> None:
     with pytest.raises(ParameterError, match="springs names unknown joint 'elbow'; joints are joint1, joint2"):
-        load_arm(TwoLinkParameters.paper(), springs={"elbow": Spring(1.0)})
+        load_arm(TwoLinkParameters.paper("printed"), springs={"elbow": Spring(1.0)})
     with pytest.raises(ParameterError, match=r"damping must give 2 values \(joints joint1, joint2\), got 3"):
-        load_arm(TwoLinkParameters.paper(), damping=[0.1, 0.2, 0.3])
+        load_arm(TwoLinkParameters.paper("printed"), damping=[0.1, 0.2, 0.3])
     with pytest.raises(ParameterError, match=r"damping\[joint2\] must be finite and >= 0"):
-        load_arm(TwoLinkParameters.paper(), damping={"joint2": -1.0})
+        load_arm(TwoLinkParameters.paper("printed"), damping={"joint2": -1.0})
     with pytest.raises(ParameterError, match="gravity must be finite and >= 0"):
-        load_arm(TwoLinkParameters.paper(), gravity=float("nan"))
+        load_arm(TwoLinkParameters.paper("printed"), gravity=float("nan"))
 
 
 def test_parameters_bring_their_own_gravity() -> None:
-    assert load_arm(TwoLinkParameters.paper()).gravity == 9.8
+    assert load_arm(TwoLinkParameters.paper("printed")).gravity == 9.8
     assert load_arm(shipped_urdf_path("twolink.urdf")).gravity == 9.81
 
 
@@ -110,7 +110,7 @@ def test_continuous_joints_have_one_plain_angle_that_winds_up() -> None:
 
 
 def test_friction_is_reported_with_a_warning() -> None:
-    text = twolink_urdf(TwoLinkParameters.paper()).replace(
+    text = twolink_urdf(TwoLinkParameters.paper("printed")).replace(
         '<joint name="joint1" type="continuous">',
         '<joint name="joint1" type="continuous"><dynamics damping="0.1" friction="0.4" />',
     )
@@ -164,7 +164,7 @@ def test_shipped_urdfs_are_package_data() -> None:
 
 
 def test_arm_keeps_its_urdf_text_to_be_rebuilt() -> None:
-    arm = load_arm(TwoLinkParameters.paper(), springs=[Spring(2.0, 0.1), None])
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs=[Spring(2.0, 0.1), None])
     rebuilt = load_arm(arm.urdf, springs=arm.springs, damping=arm.damping, gravity=arm.gravity)
     q, v = np.array([0.3, 0.2]), np.array([1.0, -1.0])
     np.testing.assert_array_equal(rebuilt.forward_dynamics(q, v), arm.forward_dynamics(q, v))

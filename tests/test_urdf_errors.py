@@ -13,7 +13,7 @@ import pytest
 from twolink_pin import ParameterError, StateError, TwoLinkError, TwoLinkParameters, URDFError, load_arm
 from twolink_pin.urdf_writer import twolink_urdf
 
-GOOD = twolink_urdf(TwoLinkParameters.paper())
+GOOD = twolink_urdf(TwoLinkParameters.paper("printed"))
 
 BILLION_LAUGHS = """<?xml version="1.0"?>
 <!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
@@ -67,7 +67,7 @@ CASES = {
                                      '<joint name="joint1" type="revolute">'),
                                r"joint 'joint1' is revolute but has no <limit>"),
     "zero axis": (_swap('<axis xyz="0.0 0.0 1.0" />', '<axis xyz="0 0 0" />'), r"joint 'joint1' has a zero axis"),
-    "negative damping": (twolink_urdf(TwoLinkParameters.paper(), damping=[0.1, 0.2]).replace('damping="0.2"',
+    "negative damping": (twolink_urdf(TwoLinkParameters.paper("printed"), damping=[0.1, 0.2]).replace('damping="0.2"',
                                                                                                'damping="-0.2"'),
                          r"joint 'joint2' damping -0.2 N m s/rad is negative"),
     "duplicate link": (_swap('<link name="tip">', '<link name="link1">'), r"link 'link1' is defined twice"),
@@ -180,7 +180,7 @@ def test_a_loop_of_joints_is_refused() -> None:
     ],
 )
 def test_wrong_state_shapes_and_values_are_errors_not_broadcasts(call, pattern: str) -> None:
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(StateError, match=pattern):
         call(arm)
 
@@ -216,7 +216,7 @@ def test_files_are_checked_before_they_are_read(tmp_path):
 @pytest.mark.parametrize("mass, inertia, links", [("1e308", "1.0", 1), ("1e308", "1.0", 2), ("1.0", "1e308", 2)])
 def test_masses_and_inertias_that_overflow_are_refused(mass, inertia, links):
     # each value is finite, but the total mass, the mass matrix or the gravity torque is not
-    text = twolink_urdf(TwoLinkParameters.paper())
+    text = twolink_urdf(TwoLinkParameters.paper("printed"))
     text = text.replace('<mass value="1.0"', f'<mass value="{mass}"', links)
     text = text.replace('iyy="1.0" iyz="0.0" izz="1.0"', f'iyy="{inertia}" iyz="0.0" izz="{inertia}"', links)
     with pytest.raises(URDFError, match="overflow"):

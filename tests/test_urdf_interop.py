@@ -136,5 +136,5 @@ def test_drakes_convention_on_a_trajectory_of_energies() -> None:
 def test_nothing_welded_adds_nothing() -> None:
     from twolink_pin import TwoLinkParameters
 
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     assert welded_gravity_energy(arm) == 0.0

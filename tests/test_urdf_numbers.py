@@ -16,7 +16,7 @@ from twolink_pin._native_output import capture_stderr
 from twolink_pin.urdf_reader import read_urdf, urdf_number
 from twolink_pin.urdf_writer import twolink_urdf
 
-GOOD = twolink_urdf(TwoLinkParameters.paper())
+GOOD = twolink_urdf(TwoLinkParameters.paper("printed"))
 
 TEXTS = ["1.5", "2_000", " 2 ", "\uff12", "2\u00a0", "\u00a02", "1e3", "+1", ".5", "1.", "0x10", "inf", "nan",
          "-inf", "Infinity", "1e400", "-1e400", "1e-400", " 2", "2 ", "1,5", "1.5.", "2abc", "", "\u0661", "1E3",

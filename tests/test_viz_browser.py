@@ -45,7 +45,7 @@ def _centroid(points: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def paper_page(tmp_path_factory):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 3.0, samples=277)
     path = tmp_path_factory.mktemp("page") / "paper.html"
     export_html(arm, run, path)
@@ -104,7 +104,7 @@ def _wait_drawn_at(browser: Browser, path: str, matrix: list[float]) -> None:
 def test_live_stream_shows_the_arm_in_a_browser():
     """Mid-stream (the stream held at t = 0.7 s while the page is checked) and after it
     (the arm left at the last pose streamed), the browser draws the arm, in two poses."""
-    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(20.0, 0.0)})
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs={"joint1": Spring(20.0, 0.0)})
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
     elbow = ArmScene(arm).joint_paths[-1]  # its transform turns with q2
     outcome: dict[str, object] = {}
@@ -156,7 +156,7 @@ def test_live_stream_shows_the_arm_in_a_browser():
 def test_page_colours_the_spring_coil_by_its_torque(tmp_path):
     """The coil on joint1 turns red where the spring torque -k q1 peaks and is not red
     where it is most negative (the tip sphere, also red, is drawn in both)."""
-    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(40.0, 0.0)})
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs={"joint1": Spring(40.0, 0.0)})
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
     torque = -40.0 * run.q[:, 0]
     page = tmp_path / "spring.html"

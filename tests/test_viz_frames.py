@@ -21,7 +21,7 @@ from twolink_pin.viz.animation import frame_times, make_frames
 from twolink_pin.viz.html import page_html
 from twolink_pin.viz.scene import ArmScene
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 @pytest.fixture(scope="module")

@@ -32,7 +32,7 @@ from .cli_processes import DEADLINE, free_port, listening
 
 @pytest.fixture(scope="module")
 def arm():
-    return load_arm(TwoLinkParameters.paper())
+    return load_arm(TwoLinkParameters.paper("printed"))
 
 
 @pytest.fixture(scope="module")

@@ -55,7 +55,7 @@ def page_data(page: str) -> dict:
 
 @pytest.fixture(scope="module")
 def arm():
-    return load_arm(TwoLinkParameters.paper())
+    return load_arm(TwoLinkParameters.paper("printed"))
 
 
 @pytest.fixture(scope="module")

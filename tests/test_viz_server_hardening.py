@@ -43,7 +43,7 @@ linux_proc = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="re
 
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     path = tmp_path_factory.mktemp("hardening") / "run.npz"
     simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 0.3, samples=31).save(path)
     return str(path)
@@ -170,7 +170,7 @@ def _request(port: int, host: str | None, *, websocket: bool = False) -> tuple[s
 @pytest.fixture(scope="module")
 def scene_server():
     """A live viewer with the arm's scene in it (what a hostile page would want)."""
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 0.1, samples=11)
     with LiveViewer() as viewer:
         play(arm, run, viewer=viewer, wait=False, record=False, log=lambda line: None)
@@ -233,7 +233,7 @@ def test_ports_timeouts_and_urls_are_checked_before_anything_starts():
 
 
 def test_play_refuses_a_bad_timeout_before_starting_a_server():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     run = simulate(arm, [0.3, 0.2], [0.0, 0.0], 0.1, samples=11)
     before = children(os.getpid())  # the servers of other tests' viewers
     for timeout in (math.nan, math.inf, -3.0):

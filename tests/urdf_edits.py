@@ -15,7 +15,7 @@ def paper() -> str:
     from twolink_pin import TwoLinkParameters
     from twolink_pin.urdf_writer import twolink_urdf
 
-    return twolink_urdf(TwoLinkParameters.paper())
+    return twolink_urdf(TwoLinkParameters.paper("printed"))
 
 
 def swap(old: str, new: str, text: str | None = None) -> str:

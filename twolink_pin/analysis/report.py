@@ -17,7 +17,7 @@ import numpy as np
 
 from ..arm import Arm
 from ..loading import load_arm
-from ..parameters import InertiaReading, TwoLinkParameters
+from ..parameters import PAPER_READING, InertiaReading, TwoLinkParameters
 from ..shipped import PAPER_SPRINGS
 from ..time_step import TimeStepAdvice, time_step_advice
 from .equilibria import Equilibrium, find_equilibria
@@ -26,7 +26,7 @@ from .motions import pose_grid, quintic
 from .spring_design import SpringDesign, design_springs
 
 #: The CLI source and overrides that give the same arm as this section.
-CLI_ARM = "paper --spring joint1=40:1.5707963267948966 --spring joint2=15:0"
+CLI_SPRINGS = "--spring joint1=40:1.5707963267948966 --spring joint2=15:0"
 SEARCH_BOX = ((-2 * math.pi, 2 * math.pi), (-2 * math.pi, 2 * math.pi))
 POSES = ((0.0, math.pi, 13), (-math.pi / 2, math.pi / 2, 13))
 MOVE = ((math.pi / 3, math.pi / 4), (math.pi / 2, 0.0), 2.0)
@@ -54,13 +54,14 @@ def _verdict(designs: dict) -> str:
 
 
 def spring_arm_section(
-    out_dir: str | os.PathLike, reading: InertiaReading = "printed"
+    out_dir: str | os.PathLike, reading: InertiaReading = PAPER_READING
 ) -> tuple[str, dict, list[Path]]:
     """Equilibria, modes and optimal springs of the paper's arm with :data:`PAPER_SPRINGS`.
 
     Args:
         out_dir: Folder for the figures (created if needed).
-        reading: Inertia reading of :meth:`TwoLinkParameters.paper`.
+        reading: Inertia reading of :meth:`TwoLinkParameters.paper` (default: the one the
+            paper's results came from, :data:`~twolink_pin.parameters.PAPER_READING`).
 
     Returns:
         ``(markdown, data, files)``: a markdown section (level-2 heading), a JSON-ready
@@ -70,7 +71,7 @@ def spring_arm_section(
     out.mkdir(parents=True, exist_ok=True)
     arm = load_arm(TwoLinkParameters.paper(reading), springs=PAPER_SPRINGS)
     free = load_arm(TwoLinkParameters.paper(reading))
-    commands = _commands(CLI_ARM if reading == "printed" else CLI_ARM.replace("paper", f"paper:{reading}", 1))
+    commands = _commands(f"paper:{reading} {CLI_SPRINGS}")
     found = _findings(arm, free)
     files = _figures(arm, found, out)
     md = [

@@ -26,7 +26,8 @@ SOURCE_HELP = (
 def add_source(parser: argparse.ArgumentParser, *flags: str) -> None:
     """The SOURCE argument (positional, or the option ``flags`` with no default)."""
     if flags:
-        parser.add_argument(*flags, metavar="SOURCE", default=None, help=f"draw this arm instead of RUN's: {SOURCE_HELP}")
+        parser.add_argument(*flags, metavar="SOURCE", default=None,
+                            help=f"draw this arm instead of RUN's: {SOURCE_HELP}")
     else:
         parser.add_argument("source", metavar="SOURCE", help=SOURCE_HELP)
 

@@ -24,7 +24,7 @@ from typing import Any
 from ..errors import OutputPathError
 from ..parameters import InertiaReading
 from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
-from .forensics import verdict as forensics_verdict
+from .forensics import headline as forensics_headline
 from .runs import Context, Run, Section, SectionResult, free_runs
 
 #: The sections in report order: (key in report.json, function).  Add to this list (or
@@ -136,13 +136,13 @@ def _preamble(ctx: Context, seconds: float) -> str:
     return ("Denizhan, 'Dynamic Modelling of the Spring Attached Two-Link Planar Manipulator', IJCESEN 9(2), 2023, "
             "Section 5, redone with twolink-pin (Pinocchio's ABA; SciPy's integrators; MATLAB's ode45 "
             "re-implemented step for step). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
-            + f" Made by `twolink reproduce` in {seconds:.1f} s.")
+            + f" Made by `twolink reproduce` <!-- long: minutes --> in {seconds:.1f} s.")
 
 
 def verdict(forensics: dict[str, Any] | None, chosen: str | None) -> str:
     """The report's headline, from the forensics section's search and the reading chosen."""
     if forensics is not None and forensics["found"] is not None:
-        return "**Result: " + forensics_verdict(forensics).strip("*").replace("**", "") + "**"
+        return f"**Result: {forensics_headline(forensics)}** (the first section says how it was found)."
     if chosen:
         return (f"**Result: the {chosen} reading of the inertia reproduces the paper's velocity ranges; the printed "
                 "I1 = I2 = 1.0 kg m^2 does not; no ode45 setting searched reproduced its digits.**")

@@ -37,6 +37,7 @@ from .paper import (
     PRINTED_DIGITS,
     PRINTED_UNIT,
     SOLVER_DEPENDENT,
+    UNITS,
     energy_inconsistency_text,
     paper_energy_inconsistency,
 )
@@ -56,9 +57,6 @@ from .runs import (
 RTOLS: tuple[float, ...] = tuple(10.0**-k for k in range(3, 9))  # 1e-3 (MATLAB's default) .. 1e-8
 ATOLS: tuple[float, ...] = tuple(10.0**-k for k in range(3, 11))  # 1e-3 .. 1e-10
 MATLAB_DEFAULTS = (1e-3, 1e-6)  # (RelTol, AbsTol)
-#: A published number is "a property of the arm" when the accurate solution gives it to
-#: within this relative error; otherwise it is an artefact of the solver settings.
-ARM_PROPERTY_TOLERANCE = 0.01
 
 OdeFunction = Callable[[float, np.ndarray], np.ndarray]
 
@@ -118,15 +116,27 @@ def settings() -> list[tuple[float, float]]:
     return [MATLAB_DEFAULTS, *rest]
 
 
+def _published(p: TwoLinkParameters, q: np.ndarray, v: np.ndarray) -> dict[str, tuple[float, int]]:
+    """Each of :data:`SOLVER_DEPENDENT`: its value and the sample it is read at."""
+    e = closed_form.energy(p, q, v)
+    kinetic, gravity = np.asarray(e.kinetic), np.asarray(e.gravity)
+    end = len(q) - 1
+    at = {"q1(10 s)": (q[:, 0], end), "q2(10 s)": (q[:, 1], end),
+          "min q1'": (v[:, 0], int(np.argmin(v[:, 0]))), "max q1'": (v[:, 0], int(np.argmax(v[:, 0]))),
+          "min q2'": (v[:, 1], int(np.argmin(v[:, 1]))), "max q2'": (v[:, 1], int(np.argmax(v[:, 1]))),
+          "max T": (kinetic, int(np.argmax(kinetic))), "min V": (gravity, int(np.argmin(gravity)))}
+    return {name: (float(x[i]), i) for name, (x, i) in at.items()}
+
+
 def published_numbers(p: TwoLinkParameters, q: np.ndarray, v: np.ndarray) -> dict[str, float]:
     """The run's value of each of :data:`SOLVER_DEPENDENT`, read off its samples as the
     paper read its own (extremes over the output points, energies by SPEC.md)."""
-    e = closed_form.energy(p, q, v)
-    values = {"q1(10 s)": float(q[-1, 0]), "q2(10 s)": float(q[-1, 1]),
-              "min q1'": float(v[:, 0].min()), "max q1'": float(v[:, 0].max()),
-              "min q2'": float(v[:, 1].min()), "max q2'": float(v[:, 1].max()),
-              "max T": float(np.max(e.kinetic)), "min V": float(np.min(e.gravity))}
-    return values
+    return {name: value for name, (value, _) in _published(p, q, v).items()}
+
+
+def published_times(p: TwoLinkParameters, t: np.ndarray, q: np.ndarray, v: np.ndarray) -> dict[str, float]:
+    """When the run reaches each of :data:`SOLVER_DEPENDENT` [s] (the final angles: at its end)."""
+    return {name: float(t[i]) for name, (_, i) in _published(p, q, v).items()}
 
 
 def paper_numbers() -> dict[str, float]:
@@ -196,31 +206,81 @@ def describe_setting(row: dict[str, Any]) -> str:
             + f" on the {inertia_label(row['reading'])} arm, equations {row['equations']}")
 
 
+def headline(summary: dict[str, Any]) -> str:
+    """The search's conclusion in one sentence, for the report's opening."""
+    found, closest = summary["found"], summary["closest"]
+    if found is not None:
+        return (f"the paper's numbers are {describe_setting(found)}: that run gives all "
+                f"{len(found['misses_printed_units'])} of its solver-dependent numbers to the printed digits")
+    return (f"no ode45 setting of the {len(summary['rows'])} searched reproduces the paper's numbers; the closest is "
+            f"{describe_setting(closest)}")
+
+
+def reproducing_settings(summary: dict[str, Any]) -> dict[tuple[str, float, float], list[str]]:
+    """The reproducing rows of the search grouped by setting (reading, RelTol, AbsTol), in
+    search order: each setting's equation forms that reproduce."""
+    groups: dict[tuple[str, float, float], list[str]] = {}
+    for i in summary["reproducing"]:
+        r = summary["rows"][i]
+        groups.setdefault((r["reading"], r["rtol"], r["atol"]), []).append(r["equations"])
+    return groups
+
+
+def _how_many(summary: dict[str, Any]) -> str:
+    """How many settings reproduce, saying plainly when two rows are one setting computed
+    in the two floating-point forms of the equations (derived and printed)."""
+    groups = reproducing_settings(summary)
+    found = summary["found"]
+    forms = groups[(found["reading"], found["rtol"], found["atol"])]
+    diff = summary.get("printed_minus_derived_max_accel", {}).get(found["reading"])
+    both = ("" if len(forms) < 2 else
+            " It reproduces in both forms of the equations searched, as derived and as printed (eqs. 14-15): "
+            "erratum 2's stray factor is the paper's m2 = 1 kg, so they are the same equations in exact arithmetic "
+            "computed by different floating-point operations, "
+            + ("whose results differ by rounding only"
+               + ("" if diff is None else f" (accelerations within {diff:.1e} rad/s^2)"))
+            + (f"; the search's {len(summary['reproducing'])} reproducing rows are this one setting." if len(groups) == 1
+               else f"; {len(forms)} of the search's reproducing rows are this setting."))
+    if len(groups) == 1:
+        return "it is the only setting that does" + "." + both
+    others = "; ".join(f"{reading}, RelTol {rtol:.0e}, AbsTol {atol:.0e}" for reading, rtol, atol in list(groups)[1:])
+    return f"it is the first of {len(groups)} settings that do (the others: {others})." + both
+
+
 def verdict(summary: dict[str, Any]) -> str:
     """The search's conclusion, written from its numbers."""
     found, closest = summary["found"], summary["closest"]
     n = len(summary["rows"])
     if found is not None:
-        others = len(summary["reproducing"]) - 1
-        return (f"**The paper's numbers are {describe_setting(found)}.** Of {n} settings searched, "
-                + ("this is the only one" if others == 0 else f"this is the first of {others + 1}")
-                + f" that reproduces all {len(found['misses_printed_units'])} published solver-dependent numbers "
-                f"to the printed digits (worst miss {found['worst_miss_printed_units']:.2f} of a unit in the 4th "
-                f"decimal, {found['worst_quantity']}) with the paper's {PAPER_SAMPLES} samples "
-                f"(= 1 + 4 x {found['nsteps']} steps).")
+        return (f"Of {n} settings searched, {describe_setting(found)} reproduces all "
+                f"{len(found['misses_printed_units'])} published solver-dependent numbers to the printed digits "
+                f"(worst miss {found['worst_miss_printed_units']:.2f} of a unit in the 4th decimal, "
+                f"{found['worst_quantity']}) with the paper's {PAPER_SAMPLES} samples (= 1 + 4 x {found['nsteps']} "
+                f"steps); " + _how_many(summary))
     return (f"**No setting of the {n} searched reproduces the paper's numbers.** The closest is "
             f"{describe_setting(closest)}: {closest['samples']} samples (the paper has {PAPER_SAMPLES}), worst "
             f"miss {closest['worst_miss_printed_units']:.3g} units of the 4th decimal ({closest['worst_quantity']}).")
 
 
-def arm_or_solver(paper: float, accurate: float, tolerance: float = ARM_PROPERTY_TOLERANCE) -> str:
-    """Whether a published number is the arm's (the accurate solution gives it) or the solver's."""
+def arm_or_solver(name: str, paper: float, accurate: float, reached_s: float, parted_s: float | None) -> str:
+    """Whether a published number is the arm's or the solver's, and why.
+
+    The paper's run follows the arm's motion until it parts from the accurate solution
+    (``parted_s``, by :data:`~.runs.DEPARTURE` rad); after that it is another motion,
+    made by the solver's errors, which chaos has grown.  So a number the run reaches
+    (``reached_s``) after it parted is an artefact of the solver settings, however close
+    to the arm's it looks; one reached before is the arm's, up to the solver's error
+    and the sampling there (the accurate solution gives the arm's value).
+    """
+    unit = UNITS[name]
+    diff = f"{paper - accurate:+.4f} {unit} from the accurate solution's {accurate:.4f} {unit}"
+    if parted_s is not None and reached_s >= parted_s:
+        return (f"artefact of the solver settings: the paper's run reaches it at t = {reached_s:.2f} s, after it "
+                f"parted from the accurate solution (t = {parted_s:.2f} s); {diff}")
+    when = f"reached at t = {reached_s:.2f} s, before the runs part"
     if abs(accurate - paper) <= PRINTED_DIGITS:
-        return "property of the arm (the accurate solution gives the printed digits)"
-    rel = abs(accurate - paper) / max(abs(paper), PRINTED_UNIT)
-    if rel <= tolerance:
-        return f"property of the arm, to {100 * rel:.2g} % (the last digits are the solver's)"
-    return f"artefact of the solver settings ({100 * rel:.3g} % off the accurate value)"
+        return f"property of the arm: {when}, and the accurate solution gives the printed digits"
+    return f"property of the arm: {when}; {diff} (the last digits are the solver's and the sampling's)"
 
 
 def paper_solver_run(row: dict[str, Any]) -> Run:
@@ -244,6 +304,8 @@ def comparison(ctx: Context, row: dict[str, Any], run: Run) -> dict[str, Any]:
     assert accurate is not None  # paper_solver_run sets it
     fine = accurate_run.fine if accurate_run.fine is not None else accurate_run.trajectory
     library_values = published_numbers(p, tr.q, tr.v)
+    reached = published_times(p, tr.t, tr.q, tr.v)
+    parted = departure_time(tr, accurate)
     accurate_values = published_numbers(p, fine.q, fine.v)
     accurate_values["q1(10 s)"], accurate_values["q2(10 s)"] = (float(x) for x in accurate.q[-1])
     paper = paper_numbers()
@@ -254,15 +316,16 @@ def comparison(ctx: Context, row: dict[str, Any], run: Run) -> dict[str, Any]:
     paper_inconsistency = paper_energy_inconsistency()
     printed_t = printed_kinetic_energy(p, tr.q, tr.v)
     statements = {name: {"paper": paper[name], "paper_solver": library_values[name],
-                         "accurate": accurate_values[name],
-                         "verdict": arm_or_solver(paper[name], accurate_values[name])} for name in paper}
+                         "accurate": accurate_values[name], "reached_s": reached[name],
+                         "verdict": arm_or_solver(name, paper[name], accurate_values[name], reached[name], parted)}
+                  for name in paper}
     return {
         "library_values": library_values,
         "library_score": score(library_values, len(tr)),
         "accurate_values": accurate_values,
         "accurate_solver": {"method": accurate.metadata.method, "rtol": accurate.metadata.rtol,
                             "atol": accurate.metadata.atol},
-        "departure_s": departure_time(tr, accurate),
+        "departure_s": parted,
         "final_angle_error_rad": [float(x) for x in tr.q[-1] - accurate.q[-1]],
         "energy": {"E0_J": float(e[0]), "min_J": float(e.min()), "max_J": float(e.max()),
                    "final_J": float(e[-1]), "max_drift_J": float(np.max(np.abs(e - e[0]))),
@@ -324,7 +387,6 @@ def _rounding_lines(data: dict[str, Any]) -> list[str]:
     if not diffs:
         return []
     sens = data["rounding_sensitivity"]
-    found = data["found"]
     exact = all(d == 0.0 for d in diffs.values())
     text = ("The printed equations (14)-(15) equal the derived ones in exact arithmetic at the paper's m2 = 1 "
             "(erratum 2's stray m2 multiplies by 1); "
@@ -338,10 +400,6 @@ def _rounding_lines(data: dict[str, Any]) -> list[str]:
                      f"{e['printed']} samples" for e in sens["examples"][:2]) + ")")
                  + ": a chaotic run at a loose tolerance can turn on a step accepted by a hair's breadth, so the "
                  "last bit of the arithmetic matters there, as it would between two MATLAB versions.")
-        if found is not None:
-            same = [r for r in data["rows"] if r["reproduces"]
-                    and (r["rtol"], r["atol"]) == (found["rtol"], found["atol"]) and r["reading"] == found["reading"]]
-            text += (f" At the setting found, {len(same)} of the forms searched reproduce the paper.")
     return [text, ""]
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..parameters import Spring
 from ..shipped import PAPER_SPRINGS
 from .figures import comparison_figure, paper_figures
-from .runs import Context, Run, SectionResult, paper_arm, paper_run
+from .runs import FINE_SAMPLES, PAPER_T_FINAL, Context, Run, SectionResult, paper_arm, paper_run
 
 ZERO_REST_SPRINGS: tuple[Spring, Spring] = (Spring(20.0, 0.0), Spring(10.0, 0.0))
 SPRING_SETS: dict[str, tuple[Spring, Spring]] = {
@@ -43,15 +43,17 @@ def add_runs(ctx: Context) -> list[Run]:
     for name, springs in SPRING_SETS.items():
         arm = paper_arm(reading, springs=list(springs))
         run = Run(name=name, label=f"{'preloaded' if 'preloaded' in name else 'q0 = 0'} springs ({_describe(springs)})",
-                  arm=arm, trajectory=paper_run(arm), reading=reading, kind="springs")
+                  arm=arm, trajectory=paper_run(arm), reading=reading, kind="springs",
+                  fine=paper_run(arm, samples=FINE_SAMPLES))
         ctx.runs.append(run)
         added.append(run)
     return added
 
 
 def run_summary(run: Run) -> dict[str, Any]:
-    """Ranges, energies and turns of one run."""
-    tr = run.trajectory
+    """Ranges, energies and turns of one run, read from its samples every 0.5 ms (its
+    ``fine`` copy; the 921 samples of the paper's run miss a peak by up to 1 %)."""
+    tr = run.fine if run.fine is not None else run.trajectory
     e = tr.energy
     mech = np.asarray(e.kinetic) + np.asarray(e.gravity)
     return {
@@ -112,7 +114,9 @@ def section(ctx: Context) -> SectionResult:
         lines.append(f"| {s['name']} | {rng(s['q1_range'])} | {rng(s['q2_range'])} | {rng(s['v1_range'])} | "
                      f"{rng(s['v2_range'])} | {s['kinetic_max']:.3f} | {s['E0']:.4f} | {s['energy_drift']:.1e} | "
                      f"{s['T_plus_V_spread_J']:.3f} | {s['turns'][0]:.2f}, {s['turns'][1]:.2f} |")
-    lines += ["", "The paper expected that 'the total energy of the spring-attached two-link manipulator will not "
+    lines += ["", f"Ranges and max T are read from samples every {1000 * PAPER_T_FINAL / (FINE_SAMPLES - 1):g} ms, "
+              "as the accurate values of the tables above (the paper's 921 samples miss a peak by up to 1 %).", "",
+              "The paper expected that 'the total energy of the spring-attached two-link manipulator will not "
               "remain constant'. It does, once the spring energy U is counted (E drift above); only T + V exchanges "
               "energy with the springs (its spread above).", "",
               "Figures: " + "; ".join(f"{name}: " + ", ".join(f"[{n}]({n})" for n in names)

@@ -39,10 +39,11 @@ def replay_sentence(rows: Sequence[Any], step_ms: float) -> str:
     if done:
         parts.append(f"Replayed open loop by the accurate integrator, the converged solutions ("
                      f"{', '.join(r.label for r in done)}) end within {max(r.replay_error for r in done):.2g} of the "
-                     f"solver's final state: the error of its RK4 at {step_ms:g} ms steps, which they follow exactly.")
+                     f"solver's final state (|x(T) - x_N|, angles in rad and velocities in rad/s in one norm): the "
+                     f"error of its RK4 at {step_ms:g} ms steps, which they follow exactly.")
     for r in rest:
         parts.append(f"The {r.label} solution did not converge in {r.result.iterations} iterations: its knots are "
-                     f"not yet a motion of the arm, and its replay ends {r.replay_error:.2g} away.")
+                     f"not yet a motion of the arm, and its replay ends {r.replay_error:.2g} away (the same norm).")
     return " ".join(parts)
 
 
@@ -68,7 +69,8 @@ def section(ctx: Context) -> SectionResult:
         title, "",
         f"Minimum effort (integral of |tau|^2 dt) swing-up from hanging to upright at rest in {SWING_UP_SECONDS:g} s "
         f"on the {reading} arm, springs and dampers in the dynamics (Crocoddyl FDDP, {KNOTS} RK4 knots; "
-        "`twolink optimal paper --task swing-up:2`):", "",
+        f"`twolink optimal paper:{reading} --task swing-up:{SWING_UP_SECONDS:g} --knots {KNOTS} --out swing-up.npz`"
+        "<!-- long: minutes, three Crocoddyl solves -->):", "",
         comparison.table(), "",
         f"Without springs the motors spend {none.result.effort:.4g} N^2 m^2 s "
         f"(peak {none.result.peak_torque:.3g} N m). "

@@ -35,6 +35,10 @@ SOLVER_DEPENDENT: tuple[tuple[str, int, str], ...] = (
     ("gravity_range", 0, "min V"),
 )
 
+#: The unit of each of :data:`SOLVER_DEPENDENT`, from its row of :data:`PAPER_TABLE`.
+UNITS: dict[str, str] = {name: next(unit for k, _, unit, _ in PAPER_TABLE if k == key)
+                         for key, _, name in SOLVER_DEPENDENT}
+
 
 def paper_energy_inconsistency() -> float:
     """max T - (E - min V) of the paper's own numbers [J]: 0 if its E were constant."""

@@ -179,7 +179,8 @@ def _long_names(tmp: Path):  # noqa: ANN202
 def _saved_run(tmp: Path) -> str:
     from twolink_pin import TwoLinkParameters, load_arm, simulate
 
-    simulate(load_arm(TwoLinkParameters.paper()), [0.3, 0.2], [0.0, 0.0], 0.2, samples=11).save(tmp / "run.npz")
+    arm = load_arm(TwoLinkParameters.paper("printed"))
+    simulate(arm, [0.3, 0.2], [0.0, 0.0], 0.2, samples=11).save(tmp / "run.npz")
     return "run.npz"
 
 
@@ -279,7 +280,7 @@ def _play(**kwargs: Any) -> Callable[[], Any]:
         from twolink_pin import TwoLinkParameters, load_arm, simulate
         from twolink_pin.viz import play
 
-        arm = load_arm(TwoLinkParameters.paper())
+        arm = load_arm(TwoLinkParameters.paper("printed"))
         run = simulate(arm, [0.3, 0.2], [0.0, 0.0], 0.2, samples=11)
         return play(arm, run, log=lambda line: None, **kwargs)  # refused before a server starts
 
