@@ -60,6 +60,9 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
         pane = browser.evaluate(
             "(() => { const r = document.getElementById('scene-pane').getBoundingClientRect();"
             " return {x: r.x, y: r.y, width: r.width, height: r.height}; })()")
+        title, controls = (browser.evaluate(f"(() => {{ const r = document.querySelector('{sel}')"
+                                            ".getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; })()")
+                           for sel in ("#side h1", ".dg.main"))
         shots, cursors, readouts = [], [], []
         for t in (0.5, 2.0):
             assert browser.evaluate(f"window.twolink.seek({t}); window.twolink.drawn()") == pytest.approx(t, abs=1e-3)
@@ -77,6 +80,9 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
     assert not errors, errors
     assert opened_at == pytest.approx(0.5, abs=1e-3)
     assert readouts == ["t = 0.50 s", "t = 2.00 s"]
+    # meshcat's "Open Controls" bar sits in the scene's top right corner, clear of the title
+    assert controls[2] == pytest.approx(pane["x"] + pane["width"], abs=1) and controls[1] == pytest.approx(pane["y"])
+    assert controls[2] <= title[0] or controls[3] <= title[1]
     assert cursors[1] > cursors[0]  # the plot cursor follows the animation time
     # The play button runs the animation on the browser's clock: it moves on, and never
     # ahead of the wall clock (however slowly a loaded machine draws its frames).

@@ -29,7 +29,12 @@ from twolink_pin.trajectory import Trajectory
 from .animation import DEFAULT_FPS, Frames, animation_command, make_frames, pack
 from .scene import TRAIL_PATH, ArmScene, Command, set_object, trail_object
 
-PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+#: The plots' line colours: matplotlib's, without its red, which is the time cursor's alone.
+CURSOR_COLOUR = "#d00"
+PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+#: The energy lines, each its own colour whatever terms a run has (the total dark, as in
+#: the report's figures).
+ENERGY_COLOURS = {"T kinetic": "#1f77b4", "V gravity": "#2ca02c", "U spring": "#9467bd", "E total": "#222222"}
 MAX_PLOT_POINTS = 2000  # per series; longer runs are decimated (every k-th sample, the last kept)
 TRAIL_SECONDS = 1.5  # [s] of tip path shown behind the tip
 
@@ -74,8 +79,8 @@ def plot_data(trajectory: Trajectory) -> dict:
     if np.any(np.asarray(trajectory.metadata.stiffness) > 0) or np.any(np.asarray(e.spring) != 0):
         energies.append(("U spring", e.spring))
     energies.append(("E total", e.total))
-    energy_series = [{"label": lab, "colour": PALETTE[i % len(PALETTE)], "values": _round(np.asarray(v)[idx])}
-                     for i, (lab, v) in enumerate(energies)]
+    energy_series = [{"label": lab, "colour": ENERGY_COLOURS[lab], "values": _round(np.asarray(v)[idx])}
+                     for lab, v in energies]
     plots = [
         {"title": "Joint angles q", "unit": "rad", "series": series(trajectory.q, names)},
         {"title": "Joint velocities q'", "unit": "rad/s", "series": series(trajectory.v, names)},
@@ -120,7 +125,7 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
         f"<title>{html.escape(title)}</title>\n<style>\n{_asset('page.css')}</style>\n</head>\n<body>\n"
-        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
+        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"scene-view\"></div><div id=\"time-readout\">t = 0.00 s</div></div>\n"
         f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
         "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
         "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "

@@ -8,7 +8,9 @@
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("twolink-data").textContent);
-  var viewer = new MeshCat.Viewer(document.getElementById("scene-pane"));
+  // meshcat puts its controls at the top right of its element's parent: the viewer
+  // draws in #scene-view so that they sit in the scene pane's corner, not over the title.
+  var viewer = new MeshCat.Viewer(document.getElementById("scene-view"));
   function bytes(b64) {
     var s = atob(b64), out = new Uint8Array(s.length);
     for (var i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
