@@ -110,7 +110,7 @@ def test_a_number_reached_after_the_runs_part_is_the_solvers():
     before = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=2.07, parted_s=4.51)
     after = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=6.18, parted_s=4.51)
     assert before.startswith("property of the arm: reached at t = 2.07 s, before the runs part; +0.3116 J")
-    assert after.startswith("artefact of the solver settings: the paper's run reaches it at t = 6.18 s, after it "
+    assert after.startswith("artefact of the solver settings: the paper's run has it at t = 6.18 s, after it "
                             "parted from the accurate solution (t = 4.51 s); +0.3116 J")
     never = forensics.arm_or_solver("max T", 36.7360, 36.4244, reached_s=6.18, parted_s=None)
     assert never.startswith("property of the arm")

@@ -128,7 +128,8 @@ def _plot_torque_maps(profiles: Sequence[TorqueProfile], path: str | os.PathLike
     a, b = grid
     fig, axes = plt.subplots(2, len(profiles), figsize=(3.6 * len(profiles) + 1.2, 6.6), sharex=True, sharey=True,
                              squeeze=False, layout="constrained")
-    extent = (a[0], a[-1], b[0], b[-1])
+    da, db = (a[-1] - a[0]) / (a.size - 1), (b[-1] - b[0]) / (b.size - 1)
+    extent = (a[0] - da / 2, a[-1] + da / 2, b[0] - db / 2, b[-1] + db / 2)  # a cell centred on each pose
     for i in range(2):
         scale = max(float(np.max(np.abs(p.tau[:, i]))) for p in profiles) or 1.0
         image = None

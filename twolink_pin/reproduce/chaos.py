@@ -245,7 +245,7 @@ def _markdown(data: dict[str, Any], names: list[str], forensics: dict[str, Any] 
     row = None if forensics is None else forensics["found"] or forensics["closest"]
     if row is not None and not math.isclose(row["atol"], ATOL_RATIO * row["rtol"]):
         lines += [f"The paper's setting (RelTol {row['rtol']:.0e}, AbsTol {row['atol']:.0e}) is not on this line "
-                  f"(its AbsTol is {row['atol'] / row['rtol']:.0e} RelTol): its final angles "
+                  f"(its AbsTol is {row['atol'] / row['rtol']:.0e} times its RelTol, not {ATOL_RATIO:.0e}): its final angles "
                   f"({row['values']['q1(10 s)']:.4f}, {row['values']['q2(10 s)']:.4f}) rad are the star on "
                   "chaos_tolerance.png, the paper's the dotted lines.", ""]
     readings = list(data["readings"])

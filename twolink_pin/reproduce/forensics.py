@@ -275,7 +275,7 @@ def arm_or_solver(name: str, paper: float, accurate: float, reached_s: float, pa
     unit = UNITS[name]
     diff = f"{paper - accurate:+.4f} {unit} from the accurate solution's {accurate:.4f} {unit}"
     if parted_s is not None and reached_s >= parted_s:
-        return (f"artefact of the solver settings: the paper's run reaches it at t = {reached_s:.2f} s, after it "
+        return (f"artefact of the solver settings: the paper's run has it at t = {reached_s:.2f} s, after it "
                 f"parted from the accurate solution (t = {parted_s:.2f} s); {diff}")
     when = f"reached at t = {reached_s:.2f} s, before the runs part"
     if abs(accurate - paper) <= PRINTED_DIGITS:
