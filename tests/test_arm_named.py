@@ -40,7 +40,7 @@ def test_an_arm_names_its_reading_and_inertia() -> None:
 
 
 def test_a_urdf_arm_is_named_by_its_path(tmp_path) -> None:
-    from twolink_pin.urdf_writer import twolink_urdf
+    from twolink_pin.urdf_io.writer import twolink_urdf
 
     path = tmp_path / "arm.urdf"
     path.write_text(twolink_urdf(TwoLinkParameters.paper("printed")))

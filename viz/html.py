@@ -22,9 +22,9 @@ import meshcat
 import numpy as np
 
 from twolink_pin._atomic import write_bytes
-from twolink_pin.arm import Arm
 from twolink_pin.errors import VizError
-from twolink_pin.trajectory import Trajectory
+from twolink_pin.model.arm import Arm
+from twolink_pin.simulation.trajectory import Trajectory
 
 from .animation import DEFAULT_FPS, Frames, animation_command, make_frames, pack
 from .scene import TRAIL_PATH, ArmScene, Command, set_object, trail_object
@@ -125,7 +125,8 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
         f"<title>{html.escape(title)}</title>\n<style>\n{_asset('page.css')}</style>\n</head>\n<body>\n"
-        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"scene-view\"></div><div id=\"time-readout\">t = 0.00 s</div></div>\n"
+        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"scene-view\"></div>"
+        "<div id=\"time-readout\">t = 0.00 s</div></div>\n"
         f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
         "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
         "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ..arm import Arm
-from ..loading import load_arm
-from ..parameters import PAPER_READING, InertiaReading, TwoLinkParameters
-from ..shipped import PAPER_SPRINGS
-from ..time_step import TimeStepAdvice, time_step_advice
+from ..model.arm import Arm
+from ..model.parameters import PAPER_READING, InertiaReading, TwoLinkParameters
+from ..simulation.time_step import TimeStepAdvice, time_step_advice
+from ..urdf_io.loading import load_arm
+from ..urdf_io.shipped import PAPER_SPRINGS
 from .equilibria import Equilibrium, find_equilibria
 from .modes import ModalAnalysis, modal_analysis
 from .motions import pose_grid, quintic
@@ -61,7 +61,7 @@ def spring_arm_section(
     Args:
         out_dir: Folder for the figures (created if needed).
         reading: Inertia reading of :meth:`TwoLinkParameters.paper` (default: the one the
-            paper's results came from, :data:`~twolink_pin.parameters.PAPER_READING`).
+            paper's results came from, :data:`~twolink_pin.model.parameters.PAPER_READING`).
 
     Returns:
         ``(markdown, data, files)``: a markdown section (level-2 heading), a JSON-ready

@@ -26,12 +26,12 @@ import numpy as np
 import pinocchio as pin
 import scipy.integrate
 
-from .. import closed_form
-from ..arm import Arm
-from ..compiled.ode45 import ode45_two_link
-from ..compiled.two_link import packed_parameters
 from ..errors import SimulationError
-from ..simulation import MATLAB_ODE45, simulate
+from ..model.arm import Arm
+from ..reference import closed_form
+from ..simulation.compiled.ode45 import ode45_two_link
+from ..simulation.compiled.two_link import packed_parameters
+from ..simulation.motion import MATLAB_ODE45, simulate
 from .figures import log_axis_values, new_figure, save_figure, time_axis
 from .paper import PAPER_VALUES, final_angles_text
 from .runs import PAPER_Q0, PAPER_T_FINAL, PAPER_V0, Context, SectionResult
@@ -245,8 +245,8 @@ def _markdown(data: dict[str, Any], names: list[str], forensics: dict[str, Any] 
     row = None if forensics is None else forensics["found"] or forensics["closest"]
     if row is not None and not math.isclose(row["atol"], ATOL_RATIO * row["rtol"]):
         lines += [f"The paper's setting (RelTol {row['rtol']:.0e}, AbsTol {row['atol']:.0e}) is not on this line "
-                  f"(its AbsTol is {row['atol'] / row['rtol']:.0e} times its RelTol, not {ATOL_RATIO:.0e}): its final angles "
-                  f"({row['values']['q1(10 s)']:.4f}, {row['values']['q2(10 s)']:.4f}) rad are the star on "
+                  f"(its AbsTol is {row['atol'] / row['rtol']:.0e} times its RelTol, not {ATOL_RATIO:.0e}): its final "
+                  f"angles ({row['values']['q1(10 s)']:.4f}, {row['values']['q2(10 s)']:.4f}) rad are the star on "
                   "chaos_tolerance.png, the paper's the dotted lines.", ""]
     readings = list(data["readings"])
     lines.append("| rtol | " + " | ".join(f"{r}: q1, q2 (10 s) [rad] | {r}: max abs(E - E0) [J]" for r in readings)
