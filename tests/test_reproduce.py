@@ -289,3 +289,13 @@ def test_the_reports_commands_run_as_printed(result, tmp_path, monkeypatch):
     assert any(c.long and c.text.startswith("twolink optimal ") for c in commands) == bool(
         importlib.util.find_spec("crocoddyl"))
     assert run_as_printed(tmp_path, commands, monkeypatch) >= 5
+
+
+def test_no_sentence_of_the_report_is_said_twice(result):
+    """The headline and the sections each say their own thing: no sentence of 60
+    characters or more appears twice in report.md's prose (tables aside)."""
+    prose = [line for line in (result.out_dir / "report.md").read_text().splitlines() if not line.startswith("|")]
+    sentences = [s.strip("* ") for line in prose for s in re.split(r"(?<=[.!?])\s+", line)]
+    long_ones = [s for s in sentences if len(s) >= 60]
+    assert len(long_ones) > 50
+    assert sorted({s for s in long_ones if long_ones.count(s) > 1}) == []
