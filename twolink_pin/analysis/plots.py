@@ -111,7 +111,7 @@ def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joi
     for i, ax in enumerate(axes[:, 0]):
         for p in profiles:
             ax.plot(x, p.tau[:, i], ".-" if not motion.timed else "-", ms=3,
-                    label=f"{p.label} (RMS {p.rms[i]:.3g} N m here, {p.rms_total:.3g} N m both joints)")
+                    label=f"{p.label} (RMS {joint_names[i]} {p.rms[i]:.3g} N m, both joints {p.rms_total:.3g} N m)")
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_ylabel(f"{joint_names[i]} torque [N m]")
         ax.legend(loc="best", fontsize=8)
