@@ -246,7 +246,8 @@ def test_the_setting_found_gives_the_papers_printed_digits_through_the_library(d
     for name, printed in PAPER_PUBLISHED.items():
         assert round(float(ours[name]), 4) == pytest.approx(printed, abs=1e-12), name
     text = (result.out_dir / "report.md").read_text()
-    assert f"The paper's numbers are ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}" in text
+    setting = f"ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}"
+    assert f"**Result: the paper's numbers are {setting}" in text
     assert "cannot be reproduced" not in text
 
 
