@@ -15,17 +15,19 @@ import scipy.integrate
 
 from tests.quoted_commands import quoted, run_as_printed, with_marks
 from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, load_arm, simulate
+from twolink_pin.analysis.lyapunov import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.cli import main
 from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import report as report_section
 from twolink_pin.reproduce import reproduce
-from twolink_pin.reproduce.chaos import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
-from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
+from twolink_pin.reproduce.runs import SPRING_SETS, ZERO_REST_SPRINGS
 from twolink_pin.simulation.matlab import ode45
 
+from .test_cited_files import cited_paths, missing_files
+
 Q0 = (math.pi / 3, math.pi / 4)
-#: SPEC.md section 4 (the paper's printed values, the reproduction target).
+#: docs/model.md §4 (the paper's printed values, the reproduction target).
 PAPER_V = {"v1_range": (-10.9336, 10.7907), "v2_range": (-30.5479, 28.8705)}
 
 
@@ -188,7 +190,7 @@ def test_variational_right_hand_side_is_the_arms_dynamics_and_jacobians(rng):
 
 def test_another_section_can_be_plugged_in(tmp_path):
     def extra(ctx):
-        return "## Extra\n", {"runs": [r.name for r in ctx.runs]}, []
+        return "## Extra\n", {"runs": [r.name for r in ctx.all_runs()]}, []
 
     out = reproduce(tmp_path, sections=[("paper_table", report_section.section), ("extra", extra)])
     doc = json.loads((tmp_path / "report.json").read_text())
@@ -224,7 +226,7 @@ def test_spring_analysis_section_matches_the_closed_form(doc):
     np.testing.assert_allclose(found, np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
 
 
-#: The paper's published numbers (SPEC.md section 4), typed here from the paper.
+#: The paper's published numbers (docs/model.md §4), typed here from the paper.
 PAPER_PUBLISHED = {"q1(10 s)": -9.8314, "q2(10 s)": 6.6568, "min q1'": -10.9336, "max q1'": 10.7907,
                    "min q2'": -30.5479, "max q2'": 28.8705, "max T": 36.7360, "min V": -19.1888}
 
@@ -300,3 +302,9 @@ def test_no_sentence_of_the_report_is_said_twice(result):
     long_ones = [s for s in sentences if len(s) >= 60]
     assert len(long_ones) > 50
     assert sorted({s for s in long_ones if long_ones.count(s) > 1}) == []
+
+
+def test_every_repository_file_the_report_names_exists(result):
+    text = (result.out_dir / "report.md").read_text()
+    assert ("path", "docs/model.md") in set(cited_paths(text))
+    assert missing_files(text, None) == []  # its links, to the figures beside it, are checked above

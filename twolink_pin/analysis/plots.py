@@ -1,17 +1,16 @@
-"""Figures of the analysis results (matplotlib, Agg backend, written atomically)."""
+"""Figures of the analysis results (a matplotlib ``Figure`` on the Agg canvas, written atomically)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._atomic import atomic_write
-from ..errors import OutputPathError
+from .. import _figures
+from .._figures import new_figure
 from ..model.arm import Arm
 from ..model.statics import potential_energy
 from .equilibria import Equilibrium
@@ -22,31 +21,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (imported on first use)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Save ``fig`` to ``path`` through a temporary file and a rename; close it.
+    """Save ``fig`` to ``path`` (120 dpi, tight box) through a temporary file and a rename.
 
     Raises:
-        OutputPathError: the folder of ``path`` does not exist (it is not created: a
-            mistyped folder must not appear on the user's disk).
+        OutputPathError: the folder of ``path`` does not exist (it is not created).
     """
-    path = Path(path)
-    try:
-        if not path.parent.is_dir():
-            raise OutputPathError(f"{path}: folder {path.parent} does not exist", path=str(path))
-        fmt = path.suffix.lstrip(".") or "png"
-        return atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, bbox_inches="tight", format=fmt), binary=True)
-    finally:
-        _pyplot().close(fig)
+    return _figures.save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium], path: str | os.PathLike,
@@ -54,8 +35,8 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
     """Gravity + spring potential over the box with the equilibria marked (1 or 2 joints; else ``None``)."""
     if arm.nv not in (1, 2):
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig = new_figure(figsize=(7, 5.5))
+    ax = fig.subplots()
     if arm.nv == 1:
         qs = np.linspace(box[0, 0], box[0, 1], 4 * resolution)
         ax.plot(qs, [potential_energy(arm, [x]) for x in qs], color="0.2")
@@ -104,9 +85,9 @@ def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joi
     axes_of_grid = None if motion.timed else grid_axes(np.asarray(motion.q))
     if axes_of_grid is not None:
         return _plot_torque_maps(profiles, path, joint_names, title, axes_of_grid)
-    plt = _pyplot()
     nv = profiles[0].tau.shape[1]
-    fig, axes = plt.subplots(nv, 1, figsize=(8, 2.6 * nv + 0.6), sharex=True, squeeze=False)
+    fig = new_figure(figsize=(8, 2.6 * nv + 0.6))
+    axes = fig.subplots(nv, 1, sharex=True, squeeze=False)
     x = motion.t if motion.timed else np.arange(1, len(motion) + 1)
     for i, ax in enumerate(axes[:, 0]):
         for p in profiles:
@@ -124,35 +105,34 @@ def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joi
 def _plot_torque_maps(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
                       title: str, grid: tuple[np.ndarray, np.ndarray]) -> Path:
     """One map per joint (rows) and profile (columns) of the torque holding each pose of a grid."""
-    plt = _pyplot()
     a, b = grid
-    fig, axes = plt.subplots(2, len(profiles), figsize=(3.6 * len(profiles) + 1.2, 6.6), sharex=True, sharey=True,
-                             squeeze=False, layout="constrained")
+    fig = new_figure(figsize=(3.6 * len(profiles) + 1.2, 6.6), layout="constrained")
+    axes = fig.subplots(2, len(profiles), sharex=True, sharey=True, squeeze=False)
     da, db = (a[-1] - a[0]) / (a.size - 1), (b[-1] - b[0]) / (b.size - 1)
     extent = (a[0] - da / 2, a[-1] + da / 2, b[0] - db / 2, b[-1] + db / 2)  # a cell centred on each pose
     for i in range(2):
         scale = max(float(np.max(np.abs(p.tau[:, i]))) for p in profiles) or 1.0
-        image = None
+        images = []
         for j, p in enumerate(profiles):
             ax = axes[i, j]
-            image = ax.imshow(p.tau[:, i].reshape(a.size, b.size).T, origin="lower", extent=extent, aspect="auto",
-                              cmap="RdBu_r", vmin=-scale, vmax=scale, interpolation="nearest")
+            images.append(ax.imshow(p.tau[:, i].reshape(a.size, b.size).T, origin="lower", extent=extent, aspect="auto",
+                                    cmap="RdBu_r", vmin=-scale, vmax=scale, interpolation="nearest"))
             ax.set_title((f"{p.label}: RMS {p.rms_total:.3g} N m (both joints)\n" if i == 0 else "")
                          + f"{joint_names[i]}: RMS {p.rms[i]:.3g} N m", fontsize=9)
             if i == 1:
                 ax.set_xlabel(f"{joint_names[0]} angle [rad]")
             if j == 0:
                 ax.set_ylabel(f"{joint_names[1]} angle [rad]")
-        fig.colorbar(image, ax=list(axes[i]), label=f"{joint_names[i]} torque [N m]")
+        fig.colorbar(images[-1], ax=list(axes[i]), label=f"{joint_names[i]} torque [N m]")
     fig.suptitle(f"{title}\n{profiles[0].motion.description}", fontsize=10)
     return save_figure(fig, path)
 
 
 def plot_modes(arm: Arm, analysis: ModalAnalysis, path: str | os.PathLike, amplitude: float = 0.35) -> Path:
     """Each mode shape drawn as the arm at ``q +- amplitude * shape`` (x-z plane of the world)."""
-    plt = _pyplot()
     n = len(analysis.modes)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), squeeze=False)
+    fig = new_figure(figsize=(4.2 * n, 4.4))
+    axes = fig.subplots(1, n, squeeze=False)
     drawn = [[(sign, arm.joint_positions(analysis.q + sign * amplitude * mode.shape)) for sign in (0.0, 1.0, -1.0)]
              for mode in analysis.modes]
     every = np.vstack([pts for mode_pts in drawn for _, pts in mode_pts])

@@ -32,7 +32,7 @@ MOTION_HELP = (
     "the motion: 'quintic:FROM:TO:DURATION' (rest-to-rest move, e.g. quintic:0,0:pi/2,0:2), "
     "'sine:CENTRE:AMPLITUDE:FREQ_HZ:DURATION' (e.g. sine:pi/2,0:0.5,0.5:0.5:4), "
     "'poses:LO:HI:N[,LO:HI:N...]' (a grid of poses to hold, one LO:HI:N per joint), or "
-    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz or .csv). Angles [rad]; 'pi' is allowed"
+    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz, .csv or .mcap). Angles [rad]; 'pi' is allowed"
 )
 
 
@@ -74,8 +74,8 @@ def intervals(text: str, what: str, nv: int) -> list[tuple[float, float]]:
 
 
 def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--motion SPEC``, ``--samples N`` and ``--max-samples N``."""
-    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
+    """``--motion MOTION``, ``--samples N`` and ``--max-samples N``."""
+    parser.add_argument("--motion", required=True, metavar="MOTION", help=MOTION_HELP)
     parser.add_argument("--samples", type=int, default=None, metavar="N",
                         help="samples of a quintic or sine motion (default 401 / 50 per period)")
     parser.add_argument("--max-samples", type=int, default=None, metavar="N",

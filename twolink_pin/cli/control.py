@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SOURCE under joint PD with gravity and spring compensation, computed torque along a "
             "reference motion, or LQR about a held pose, with optional per-joint torque limits; print the "
-            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz or .csv) "
+            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz, .csv or .mcap) "
             "for 'twolink view'. Defaults: q_ref upright (pi/2, 0) for a two-joint arm (else zeros), start "
             "0.2 rad below it on every joint, 5 s."
         ),
@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="velocity gain: pd [N m s/rad] (default 20), computed-torque [1/s] (default 20)")
     parser.add_argument("--compensate", default="gravity+springs", choices=("gravity+springs", "gravity", "none"),
                         help="pd: what the PD term is added to (default gravity+springs)")
-    parser.add_argument("--motion", default=None, metavar="SPEC",
+    parser.add_argument("--motion", default=None, metavar="MOTION",
                         help="computed-torque reference, as for 'twolink torques' (default quintic:Q0:Q_REF:2)")
     parser.add_argument("--lqr-q", default="1", metavar="W[,W...]",
                         help="lqr state weights, one or 2 nv numbers (q then v) (default 1)")
@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--region", default=None, metavar="R1,R2,...",
                         help="also estimate the region of attraction: radii of spheres of starts about the "
                              "reference state (64 starts each, batched RK4)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 

@@ -130,7 +130,7 @@ def _published(p: TwoLinkParameters, q: np.ndarray, v: np.ndarray) -> dict[str, 
 
 def published_numbers(p: TwoLinkParameters, q: np.ndarray, v: np.ndarray) -> dict[str, float]:
     """The run's value of each of :data:`SOLVER_DEPENDENT`, read off its samples as the
-    paper read its own (extremes over the output points, energies by SPEC.md)."""
+    paper read its own (extremes over the output points, energies by docs/model.md §2.2)."""
     return {name: value for name, (value, _) in _published(p, q, v).items()}
 
 
@@ -348,9 +348,8 @@ def section(ctx: Context) -> SectionResult:
     row = summary["found"] or summary["closest"]
     run = paper_solver_run(row)
     ctx.runs.append(run)
-    ctx.paper_setting = {k: row[k] for k in ("reading", "equations", "rtol", "atol")} | {
-        "reproduces": row["reproduces"]}
-    data = {**summary, "setting": ctx.paper_setting, "comparison": comparison(ctx, row, run),
+    setting = {k: row[k] for k in ("reading", "equations", "rtol", "atol")} | {"reproduces": row["reproduces"]}
+    data = {**summary, "setting": setting, "comparison": comparison(ctx, row, run),
             "settings_searched": len(summary["rows"]), "rtols": list(RTOLS), "atols": list(ATOLS),
             "rounding_sensitivity": rounding_sensitivity(summary["rows"])}
     return SectionResult(_markdown(data), data, [])
