@@ -5,7 +5,8 @@ A quoted command is a line of a code block that starts with ``twolink`` (a trail
 ```twolink ...``` of the prose.  Each is one of three kinds:
 
 - a *synopsis*: it names a placeholder (an upper-case word such as ``SOURCE`` or
-  ``Q_START``, or ``|`` / ``[...]`` for alternatives); its subcommand and every
+  ``Q_START``, or ``|`` / ``[...]`` for alternatives), or it is a subcommand's bare name
+  in the prose (```twolink optimal``` refers to the command); its subcommand and every
   ``--option`` it names must exist;
 - a *long* command: the document marks it with ``# long: REASON`` after it in a code
   block, or ``<!-- long: REASON -->`` right after its span; it must parse as printed,
@@ -37,11 +38,20 @@ FENCE = re.compile(r"```[a-z]*\n(.*?)```", flags=re.S)
 #: ``serves`` -- it serves a browser view until stopped (a view without --html, or
 #: ``--view``); ``minutes`` -- one of the subcommands that take minutes on a 2-core
 #: machine (the whole reproduction, the benchmark suite, the Crocoddyl solves of
-#: ``optimal``).
+#: ``optimal``); ``yours`` -- it reads files of the reader's own (a path it names is
+#: not in the repository).
 MINUTES_COMMANDS = ("reproduce", "bench", "optimal")
+
+
+def _names_a_missing_file(args: argparse.Namespace, argv: list[str]) -> bool:
+    named = [w for w in argv[1:] if not w.startswith("-") and ("." in w or "_" in w) and ":" not in w]
+    return any(not (ROOT / w).exists() for w in named)
+
+
 LONG_REASONS = {
-    "serves": lambda args: (args.command == "view" and not args.html) or bool(getattr(args, "view", False)),
-    "minutes": lambda args: args.command in MINUTES_COMMANDS,
+    "serves": lambda args, argv: (args.command == "view" and not args.html) or bool(getattr(args, "view", False)),
+    "minutes": lambda args, argv: args.command in MINUTES_COMMANDS,
+    "yours": _names_a_missing_file,
 }
 
 
@@ -52,6 +62,7 @@ class Quoted:
     text: str
     where: str
     long: str | None
+    prose: bool = False
 
     @property
     def argv(self) -> list[str]:
@@ -59,7 +70,7 @@ class Quoted:
 
     @property
     def synopsis(self) -> bool:
-        return bool(PLACEHOLDER.search(self.text))
+        return bool(PLACEHOLDER.search(self.text)) or (self.prose and len(self.argv) == 1)
 
 
 def quoted(text: str, where: str) -> list[Quoted]:
@@ -74,14 +85,14 @@ def quoted(text: str, where: str) -> list[Quoted]:
                 mark = re.match(r"\s*long:\s*(\S.*)", comment)
                 found.append(Quoted(" ".join(command.split()), where, mark.group(1) if mark else None))
     for match in INLINE.finditer(prose):
-        found.append(Quoted(" ".join(match.group(1).split()), where, match.group(3)))
+        found.append(Quoted(" ".join(match.group(1).split()), where, match.group(3), prose=True))
     return found
 
 
 def with_marks(commands: list[Quoted]) -> list[Quoted]:
     """The commands, each long when any quotation of the same text is marked long."""
     marks = {c.text: c.long for c in commands if c.long}
-    return [Quoted(c.text, c.where, marks.get(c.text)) for c in commands]
+    return [Quoted(c.text, c.where, marks.get(c.text), c.prose) for c in commands]
 
 
 def parse(argv: list[str]) -> argparse.Namespace:
@@ -105,7 +116,7 @@ def long_reason_holds(command: Quoted) -> bool:
     assert command.long is not None
     kind = command.long.split()[0].rstrip(",;:")
     check = LONG_REASONS.get(kind)
-    return check is not None and bool(check(parse(command.argv)))
+    return check is not None and bool(check(parse(command.argv), command.argv))
 
 
 def synopsis_holds(command: Quoted) -> bool:

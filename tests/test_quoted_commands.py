@@ -66,6 +66,8 @@ def test_the_finder_reads_blocks_continuations_marks_and_placeholders() -> None:
     ]
     marked = with_marks([*found, Quoted("twolink reproduce --out r", "other", None)])
     assert marked[-1].long == "minutes"
+    named, typed = quoted("See `twolink optimal`.\n\n```\ntwolink verify\n```\n", "doc")[::-1]
+    assert named.synopsis and not typed.synopsis  # a name in the prose refers; a code line is typed
 
 
 def test_a_long_mark_must_be_true_of_its_command() -> None:
@@ -73,6 +75,8 @@ def test_a_long_mark_must_be_true_of_its_command() -> None:
     assert not long_reason_holds(Quoted("twolink view a.npz --html a.html", "d", "serves until stopped"))
     assert not long_reason_holds(Quoted("twolink simulate paper --out a.npz", "d", "minutes"))
     assert not long_reason_holds(Quoted("twolink reproduce", "d", "slow"))  # not a reason this test knows
+    assert long_reason_holds(Quoted("twolink identify my_arm.urdf spring_log --out x.urdf", "d", "yours"))
+    assert not long_reason_holds(Quoted("twolink info urdf/twolink.urdf", "d", "yours"))  # in the repository
     with pytest.raises(AssertionError, match="does not parse"):
         parse(["optimal", "paper", "--task", "swing-up:2"])  # --out is required
 
