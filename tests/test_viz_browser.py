@@ -45,7 +45,7 @@ def _centroid(points: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def paper_page(tmp_path_factory):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 3.0, samples=277)
     path = tmp_path_factory.mktemp("page") / "paper.html"
     export_html(arm, run, path)
@@ -60,6 +60,9 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
         pane = browser.evaluate(
             "(() => { const r = document.getElementById('scene-pane').getBoundingClientRect();"
             " return {x: r.x, y: r.y, width: r.width, height: r.height}; })()")
+        title, controls = (browser.evaluate(f"(() => {{ const r = document.querySelector('{sel}')"
+                                            ".getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; })()")
+                           for sel in ("#side h1", ".dg.main"))
         shots, cursors, readouts = [], [], []
         for t in (0.5, 2.0):
             assert browser.evaluate(f"window.twolink.seek({t}); window.twolink.drawn()") == pytest.approx(t, abs=1e-3)
@@ -77,6 +80,9 @@ def test_page_draws_the_arm_moving_and_fetches_nothing(paper_page, tmp_path):
     assert not errors, errors
     assert opened_at == pytest.approx(0.5, abs=1e-3)
     assert readouts == ["t = 0.50 s", "t = 2.00 s"]
+    # meshcat's "Open Controls" bar sits in the scene's top right corner, clear of the title
+    assert controls[2] == pytest.approx(pane["x"] + pane["width"], abs=1) and controls[1] == pytest.approx(pane["y"])
+    assert controls[2] <= title[0] or controls[3] <= title[1]
     assert cursors[1] > cursors[0]  # the plot cursor follows the animation time
     # The play button runs the animation on the browser's clock: it moves on, and never
     # ahead of the wall clock (however slowly a loaded machine draws its frames).
@@ -104,7 +110,7 @@ def _wait_drawn_at(browser: Browser, path: str, matrix: list[float]) -> None:
 def test_live_stream_shows_the_arm_in_a_browser():
     """Mid-stream (the stream held at t = 0.7 s while the page is checked) and after it
     (the arm left at the last pose streamed), the browser draws the arm, in two poses."""
-    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(20.0, 0.0)})
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs={"joint1": Spring(20.0, 0.0)})
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
     elbow = ArmScene(arm).joint_paths[-1]  # its transform turns with q2
     outcome: dict[str, object] = {}
@@ -156,7 +162,7 @@ def test_live_stream_shows_the_arm_in_a_browser():
 def test_page_colours_the_spring_coil_by_its_torque(tmp_path):
     """The coil on joint1 turns red where the spring torque -k q1 peaks and is not red
     where it is most negative (the tip sphere, also red, is drawn in both)."""
-    arm = load_arm(TwoLinkParameters.paper(), springs={"joint1": Spring(40.0, 0.0)})
+    arm = load_arm(TwoLinkParameters.paper("printed"), springs={"joint1": Spring(40.0, 0.0)})
     run = simulate(arm, [np.pi / 3, np.pi / 4], [0.0, 0.0], 2.0, samples=201)
     torque = -40.0 * run.q[:, 0]
     page = tmp_path / "spring.html"

@@ -125,7 +125,8 @@ def explorer_html(arm: Arm, *, q: ArrayLike, v: ArrayLike | None = None, t_final
     title = title or f"twolink-pin spring explorer: {arm.source}"
     e = html.escape
     body = (
-        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
+        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"scene-view\"></div>"
+        "<div id=\"time-readout\">t = 0.00 s</div></div>\n"
         f"<div id=\"side\"><h1>{e(title)}</h1>"
         "<p class=\"meta\">Move a slider or type a number: the motion is recomputed in this page (the arm's "
         "planar two-link equations, adaptive Dormand-Prince 5(4)); the link in the address bar keeps the "

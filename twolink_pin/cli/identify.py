@@ -13,7 +13,7 @@ from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..simulation.rosbag_io import TOPIC
 from ..urdf_io.loading import load_arm
-from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
+from ._common import _number, add_arm_arguments, add_source, arm_overrides, resolve_source
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="identify springs, rest angles, damping, friction and base inertial parameters from a recorded motion",
         description=(
             "Least squares on Pinocchio's joint-torque regressor plus spring, damping and friction columns, reduced "
-            "to the base parameters. SOURCE (a URDF path, 'erd:NAME' or 'paper[:READING]') gives the arm's structure "
+            "to the base parameters. SOURCE gives the arm's structure "
             "and the values kept where the motion excites nothing. LOG is a .npz/.csv/.mcap written by 'twolink "
             "simulate', a CSV with columns 't [s]', 'q[JOINT] [rad]' and optionally 'tau[JOINT] [N m]', or a robot's "
             "ROS 2 bag (a rosbag2 folder or a .mcap file) of sensor_msgs/msg/JointState on --topic: joints matched by "
@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "fixes it (a spring "
             "stiffness, a damping, a first moment such as mx2) or --inertia source."),
     )
-    parser.add_argument("source", metavar="SOURCE")
+    add_source(parser)
     parser.add_argument("log", metavar="LOG", help="recorded motion: .npz, .csv, .mcap or a rosbag2 folder")
     parser.add_argument("--topic", default=TOPIC, metavar="TOPIC",
                         help=f"the JointState topic of a ROS 2 bag (default {TOPIC})")

@@ -7,7 +7,7 @@ import math
 import warnings
 
 from ..errors import StateError
-from ._common import stop_on_signals
+from ._common import add_source, stop_on_signals
 
 DEFAULT_TIMEOUT = 120.0  # [s] to wait for a browser
 # Options of the live viewer, which an offline page (--html) has no use for.
@@ -28,9 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument("run", metavar="RUN", help="saved trajectory (.npz, .csv or .mcap) or a robot's ROS 2 bag")
-    parser.add_argument("--source", metavar="SOURCE", default=None,
-                        help="draw this arm (URDF path, 'erd:NAME', 'paper[:READING]') instead of the one in RUN "
-                             "(needed for a robot's bag, which carries no arm)")
+    add_source(parser, "--source", "draw this arm instead of RUN's (needed for a robot's bag, which carries no arm)")
     parser.add_argument("--topic", default=None, metavar="TOPIC",
                         help="the JointState topic of a robot's ROS 2 bag (default /joint_states)")
     parser.add_argument("--speed", type=float, default=None, metavar="X", help="playback speed factor (default 1)")

@@ -30,7 +30,7 @@ from .shipped import PAPER_SPRINGS
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad]
 PAPER_V0 = (0.0, 0.0)  # [rad/s]
 PAPER_T_FINAL = 10.0  # [s]
-#: Samples of the finely sampled copy of each free run (every 0.5 ms), from which the
+#: Samples of the finely sampled copy of each free and spring run (every 0.5 ms), from which the
 #: extremes of the table are read: 921 samples miss a peak by up to 1 %.
 FINE_SAMPLES = 20001
 DEPARTURE = 0.1  # [rad]: two runs of one motion have parted when an angle differs by this much
@@ -56,7 +56,7 @@ class Run:
         kind: ``"free"`` (the paper's run, accurately), ``"matlab"`` (the paper's run with
             the paper's solver, ode45 at the settings found) or ``"springs"`` (the
             future-work runs).
-        fine: The same run sampled every 0.5 ms (free runs only), for extremes.
+        fine: The same run sampled every 0.5 ms (free and spring runs), for extremes.
         reference: The accurate solution of the same motion at this run's own sample
             times (the paper-solver run only), for comparing the two.
     """
@@ -239,7 +239,7 @@ def spring_runs(reading: InertiaReading) -> list[Run]:
         arm = paper_arm(reading, springs=list(springs))
         out.append(Run(name=name, label=f"{'preloaded' if 'preloaded' in name else 'q0 = 0'} springs "
                        f"({describe_springs(springs)})", arm=arm, trajectory=paper_run(arm), reading=reading,
-                       kind="springs"))
+                       kind="springs", fine=paper_run(arm, samples=FINE_SAMPLES)))
     return out
 
 
