@@ -329,7 +329,7 @@ def comparison_figure(comparisons: Sequence[Comparison], path: str) -> str:
             axes[j, c].set_ylabel(f"tau{j + 1} [N m]")
             axes[j, c].grid(alpha=0.3)
         axes[-1, c].set_xlabel("t [s]")
-        axes[0, c].legend(fontsize=7, title="springs (effort)", title_fontsize=7)
+        axes[0, c].legend(fontsize=7, title="springs (effort [N^2 m^2 s])", title_fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)  # through a temporary file and a rename
     return path
