@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
+from twolink_pin import work
 from twolink_pin.batch import limits, simulate_batch
 from twolink_pin.errors import StateError
 
@@ -116,10 +117,10 @@ def test_output_that_cannot_fit_is_refused_before_allocating(sprung, monkeypatch
     with pytest.raises(StateError, match="GiB"):
         simulate_batch(sprung, [0.1, 0.2], [0.0, 0.0], 1.0, method="dop853", samples=10**10)
     # the limit follows the memory the machine reports
-    monkeypatch.setattr(limits, "available_memory", lambda: 10_000)
+    monkeypatch.setattr(work, "available_memory", lambda: 10_000)
     with pytest.raises(StateError, match="GiB"):
         simulate_batch(sprung, np.zeros((100, 2)), np.zeros((100, 2)), 1.0, dt=0.01, samples=11)
-    monkeypatch.setattr(limits, "available_memory", lambda: 10**9)
+    monkeypatch.setattr(work, "available_memory", lambda: 10**9)
     simulate_batch(sprung, np.zeros((100, 2)), np.zeros((100, 2)), 1.0, dt=0.01, samples=11)
 
 

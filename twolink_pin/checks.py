@@ -9,6 +9,7 @@ counts); pass ``error=ParameterError`` for physical parameters.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from pathlib import PurePath
 from typing import Any, Protocol
@@ -39,20 +40,55 @@ def _unit(unit: str) -> str:
     return f" {unit}" if unit else ""
 
 
-def positive(value: float, name: str, unit: str = "", *, error: _ValueErrorClass = StateError) -> float:
-    """A finite number > 0 (``unit`` names its unit in the message).
+def real(value: object, name: str, unit: str = "", *, error: _ValueErrorClass = StateError) -> float:
+    """A finite real number as a ``float``: an ``int``, a ``float`` or a NumPy number
+    (or a 0-d array of one).  A bool, a string (``"10"``) or anything else is refused,
+    so every entry point reads the same values the same way."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise error(f"{name} must be a number{f' [{unit}]' if unit else ''}, got {value!r:.60}", name=name,
+                    value=value)
+    x = float(value)
+    if not math.isfinite(x):
+        raise error(f"{name} must be finite{_unit(unit)}, got {value!r}", name=name, value=value)
+    return x
 
-    ``value`` may come from untyped callers: a bool, or anything ``float()`` cannot read, is refused.
-    """
-    if isinstance(value, bool):
-        raise error(f"{name} must be a number{_unit(unit)}, got {value!r}", name=name, value=value)
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as err:
-        raise error(f"{name} must be a number{_unit(unit)}, got {value!r}", name=name, value=value) from err
-    if not math.isfinite(x) or x <= 0.0:
+
+def positive(value: object, name: str, unit: str = "", *, error: _ValueErrorClass = StateError) -> float:
+    """A finite number > 0 (``unit`` names its unit in the message), read as :func:`real` reads it."""
+    x = real(value, name, unit, error=error)
+    if x <= 0.0:
         raise error(f"{name} must be finite and > 0{_unit(unit)}, got {value!r}", name=name, value=value)
     return x
+
+
+def nonnegative(value: object, name: str, unit: str = "", *, error: _ValueErrorClass = StateError) -> float:
+    """A finite number >= 0, read as :func:`real` reads it."""
+    x = real(value, name, unit, error=error)
+    if x < 0.0:
+        raise error(f"{name} must be finite and >= 0{_unit(unit)}, got {value!r}", name=name, value=value)
+    return x
+
+
+def resolvable(values: FloatArray, name: str, joint_names: Sequence[str], resolution: float, *,
+               error: _ShapeErrorClass = StateError) -> FloatArray:
+    """``values`` unchanged when every entry can still carry a change of ``resolution``.
+
+    The rule: a float ``x`` is rounded to multiples of its spacing ``np.spacing(x)``
+    (2^-52 |x|); when that spacing exceeds ``resolution`` (the tolerance a run asks its
+    integrator to hold), the motion has no bits left (an angle of 1e16 rad moves in
+    steps of 2 rad).  Refused naming the joints, the value and the largest magnitude
+    that holds ``resolution``: ``resolution x 2^52``.
+    """
+    bad = np.flatnonzero(np.spacing(np.abs(values)) > resolution)
+    if bad.size:
+        joints = ", ".join(f"{joint_names[int(i)]} = {values[int(i)]:g}" for i in bad)
+        top = resolution / np.finfo(float).eps
+        raise error(f"{name} cannot be represented finely enough for the motion: {joints}; a float of that size "
+                    f"is rounded to steps over the {resolution:g} the run resolves (at most |{name}| < {top:.3g})",
+                    name=name, expected=f"|{name}| < {top:.3g}", value=values.tolist())
+    return values
 
 
 def integer(value: object, name: str, *, minimum: int, error: _ValueErrorClass = StateError) -> int:

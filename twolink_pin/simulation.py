@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+import dataclasses
 from dataclasses import asdict
 from typing import Any
 
@@ -14,11 +15,12 @@ import scipy.integrate
 from numpy.typing import ArrayLike
 
 from .arm import Arm
-from .checks import integer, joint_vector, positive
+from .checks import integer, joint_vector, positive, resolvable
 from .energy import Energy
 from .errors import SimulationError, SolverError, StateError, StopIntegration
 from .matlab import ode45
 from .trajectory import Trajectory, TrajectoryMetadata
+from .work import check_work
 
 TorqueFunction = Callable[[float, np.ndarray, np.ndarray], ArrayLike]
 
@@ -90,7 +92,12 @@ def _sample_times(t_final: float, samples: int | None, t_eval: ArrayLike | None)
     n = integer(samples, "samples", minimum=2)
     if n > MAX_SAMPLES:
         raise StateError(f"samples = {n} is more than the {MAX_SAMPLES} a run may return", name="samples", value=n)
-    return np.linspace(0.0, t_final, n)
+    times = np.linspace(0.0, t_final, n)
+    if not np.all(np.diff(times) > 0.0):
+        raise StateError(f"t_final = {t_final!r} s cannot hold {n} distinct sample times: floats that close to 0 are "
+                         f"spaced wider than t_final / {n - 1} (fewer samples or a longer t_final)", name="t_final",
+                         value=t_final)
+    return times
 
 
 def simulate(
@@ -168,8 +175,11 @@ def simulate(
     """
     q0 = joint_vector(q0, "q0", arm.joint_names)
     v0 = joint_vector(v0, "v0", arm.joint_names)
-    t_final = _end_time(t_final)
+    t_final = positive(t_final, "t_final", "s")
     solver_class, method_name, rtol, atol = _resolve_method(method, rtol, atol)
+    resolution = max(rtol, atol)
+    resolvable(q0, "q0", arm.joint_names, resolution)
+    resolvable(v0, "v0", arm.joint_names, resolution)
     if method_name == MATLAB_ODE45 and samples is None and t_eval is None:
         times = None  # ode45's own output points
     else:
@@ -180,19 +190,91 @@ def simulate(
     metadata = _metadata(arm, method_name, rtol, atol, torque)
     options = dict(options)
     _check_step_options(options, t_final, method_name)
+    if times is not None and np.any(times > 0):  # (ode45's own output points: every step is a sample)
+        _check_first_sample_reachable(arm, torque, x0, t_final, float(times[times > 0][0]), method_name, max_nfev)
+    run = None
     if _compiled_applies(backend, arm, method_name, torque, max_seconds, options, times, t_final):
         if method_name == MATLAB_ODE45:
             run = _simulate_compiled_ode45(arm, x0, t_final, times, metadata, options, max_nfev)
-            if run is not None:
-                return run
         else:
             assert times is not None
-            return _simulate_compiled(arm, x0, t_final, times, metadata, options, max_nfev)
-    rhs = _limited(_right_hand_side(arm, torque), max_nfev, max_seconds)
-    if solver_class is None:
-        return _simulate_ode45(arm, rhs, x0, t_final, times, torque, metadata, options)
-    assert times is not None
-    return _simulate_scipy(arm, solver_class, rhs, x0, t_final, times, torque, metadata, options)
+            run = _simulate_compiled(arm, x0, t_final, times, metadata, options, max_nfev)
+    if run is None:
+        rhs = _limited(_right_hand_side(arm, torque), max_nfev, max_seconds)
+        if solver_class is None:
+            run = _simulate_ode45(arm, rhs, x0, t_final, times, torque, metadata, options)
+        else:
+            assert times is not None
+            run = _simulate_scipy(arm, solver_class, rhs, x0, t_final, times, torque, metadata, options)
+    return _ledger_checked(run, rtol)
+
+
+#: Explicit Runge-Kutta steps are stable only for ``h |lambda| <= STABLE_STEP`` at the
+#: fastest mode ``lambda`` of the motion; 10 is beyond the real and the imaginary extent
+#: of every stability region of SciPy's explicit methods and MATLAB's ode45 (at most
+#: about 6), so ``t |lambda| / STABLE_STEP`` steps is a lower estimate of the steps to time t.
+STABLE_STEP = 10.0
+#: Right-hand-side evaluations per step of each explicit method (implicit ones are not bounded so).
+STAGES = {"RK23": 3, "RK45": 6, "DOP853": 12, MATLAB_ODE45: 6}
+#: The energy ledger shows a broken run when its relative error (:meth:`Trajectory.energy_drift`)
+#: exceeds this many times the relative tolerance, and :data:`LEDGER_FLOOR`.
+LEDGER_FACTOR = 1e6
+LEDGER_FLOOR = 1e-2
+
+
+def _fastest_mode(arm: Arm, torque: TorqueFunction | None, x0: np.ndarray) -> float:
+    """``max |lambda|`` [1/s] of the Jacobian of ``(q, v) -> (v, a)`` at the start, by central
+    differences: inf when the differences overflow, 0 (no estimate: the run itself reports
+    it) when the dynamics at a nearby state are not finite."""
+    rhs = _right_hand_side(arm, torque)
+    n = x0.size - 2
+    jac = np.empty((n, n))
+    for j in range(n):
+        h = 1e-6 * max(1.0, abs(x0[j]))
+        up, down = x0.copy(), x0.copy()
+        up[j] += h
+        down[j] -= h
+        try:
+            with np.errstate(all="ignore"):
+                jac[:, j] = (rhs(0.0, up)[:n] - rhs(0.0, down)[:n]) / (2 * h)
+        except _NonFiniteError:
+            return 0.0
+    if not np.all(np.isfinite(jac)):
+        return math.inf
+    return float(np.max(np.abs(np.linalg.eigvals(jac))))
+
+
+def _check_first_sample_reachable(arm: Arm, torque: TorqueFunction | None, x0: np.ndarray, t_final: float,
+                                  t_first: float, method_name: str, max_nfev: int) -> None:
+    """Refuse, before integrating, a run whose explicit steps could not reach its first
+    sample within ``max_nfev`` evaluations: ``STAGES x t_first x |lambda| / STABLE_STEP``
+    with ``lambda`` the fastest mode at the start (a gain of 1e300 or a span of 1e300 s)."""
+    stages = STAGES.get(method_name)
+    if stages is None:
+        return
+    rho = _fastest_mode(arm, torque, x0)
+    estimate = stages * t_first * rho / STABLE_STEP
+    check_work(f"simulate: the fastest mode at the start, {rho:.3g} 1/s (of the arm, its springs and the torque), "
+               f"holds {method_name}'s steps to at most {STABLE_STEP:g}/{rho:.3g} s; to the first sample at "
+               f"{t_first:g} s", name="t_final", value=t_final, estimate=estimate, unit="evaluations",
+               limit=max_nfev, option="max_nfev")
+
+
+def _ledger_checked(run: Trajectory, rtol: float) -> Trajectory:
+    """``run``, with ``success`` False and a message when its energy ledger shows it broke:
+    a relative ledger error (:meth:`Trajectory.energy_drift`) over ``LEDGER_FACTOR x rtol``
+    and over ``LEDGER_FLOOR`` -- energy made or lost that the tolerance cannot explain."""
+    if not run.success or len(run) < 2:
+        return run
+    drift = run.energy_drift()
+    bound = max(LEDGER_FLOOR, LEDGER_FACTOR * rtol)
+    if drift <= bound:
+        return run
+    balance = run.energy_balance()
+    return dataclasses.replace(run, success=False, message=(
+        f"the energy ledger broke: E + dissipated - input work moved by {float(np.max(np.abs(balance))):.3g} J "
+        f"(relative {drift:.3g}, over {bound:.3g} = max({LEDGER_FLOOR:g}, {LEDGER_FACTOR:g} x rtol)); "
+        "the motion is not resolved (a state too large for its bits, or a step too coarse)"))
 
 
 #: What ``backend=`` of :func:`simulate` accepts.
@@ -335,16 +417,6 @@ def _limited(rhs: Callable[[float, np.ndarray], np.ndarray], max_nfev: int,
         return rhs(t, x)
 
     return limited
-
-
-def _end_time(t_final: float) -> float:
-    try:
-        t = float(t_final)
-    except (TypeError, ValueError) as err:
-        raise StateError(f"t_final must be a number of seconds, got {t_final!r}", name="t_final") from err
-    if not np.isfinite(t) or t <= 0.0:
-        raise StateError(f"t_final must be finite and > 0 s, got {t_final!r}", name="t_final", value=t_final)
-    return t
 
 
 def _resolve_method(

@@ -193,7 +193,7 @@ def _check(path: Path, header: dict[str, Any], names: tuple[str, ...], arrays: d
     return RawTrajectory(header, names, arrays)
 
 
-def _open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
+def open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
     """``path`` opened for reading once it is known to be a regular file of at most
     ``max_bytes`` (a FIFO would block the open, a device has no end)."""
     try:
@@ -334,7 +334,7 @@ def _read_member(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: s
 
 
 def _load_npz(path: Path, max_bytes: int, max_ratio: float) -> RawTrajectory:
-    with _open_checked(path, max_bytes, "rb") as raw_fh:
+    with open_checked(path, max_bytes, "rb") as raw_fh:
         if raw_fh.read(4) != b"PK\x03\x04":
             raise bad_file(path, "is not a readable .npz archive (no zip header)")
         raw_fh.seek(0)
@@ -428,7 +428,7 @@ def _first_bad_row(path: Path, fh: IO[str], width: int, first_line: int) -> Traj
 
 
 def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
-    with _open_checked(path, max_bytes, "r") as fh:
+    with open_checked(path, max_bytes, "r") as fh:
         try:
             first = _line(fh, _MAX_FIRST_LINE, path, 1, "the format line")
             if not first.startswith(f"# {FORMAT}"):

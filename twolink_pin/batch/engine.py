@@ -13,10 +13,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..arm import Arm
-from ..checks import integer
+from ..checks import integer, positive
 from ..energy import Energy
 from ..errors import StateError
 from ..time_step import check_time_step
+from ..work import check_work
 from .adaptive import ADAPTIVE_METHODS, simulate_adaptive
 from .backends import (
     CLOSED_FORM_MIN_ROWS_PER_THREAD,
@@ -36,6 +37,9 @@ Observer = Callable[[float, np.ndarray, np.ndarray, slice], object]
 
 #: Relative mismatch allowed between ``t_final`` and a whole number of steps ``dt``.
 STEP_ROUNDING = 1e-9
+#: Default most motion-steps (one step of one motion, B x t_final / dt) a fixed-step batch
+#: may ask for: about a minute on the compiled kernels of two cores (``max_steps=`` raises it).
+MAX_MOTION_STEPS = 1e10
 
 #: The backends that integrate chunk by chunk in Python (the compiled one runs whole motions).
 _Backend = ClosedFormBackend | PinocchioBackend
@@ -108,19 +112,17 @@ def _torques(arm: Arm, tau: ArrayLike | None, b_total: int) -> np.ndarray | None
     return arr
 
 
-def _seconds(name: str, x: object) -> float:
-    """``x`` [s] as a float: a real number (not a bool), finite and > 0."""
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(x) or x <= 0:
-        raise StateError(f"{name} must be a finite number of seconds > 0, got {x!r}", name=name, value=x)
-    return float(x)
-
-
-def _time_grid(t_final: float, dt: float, samples: int) -> _TimeGrid:
-    """Check ``t_final`` [s], ``dt`` [s] and ``samples``: N = t_final / dt whole steps, S - 1 dividing N."""
-    t_final, dt = _seconds("t_final", t_final), _seconds("dt", dt)
+def _time_grid(t_final: float, dt: float, samples: int, motions: int = 1,
+               max_steps: float = MAX_MOTION_STEPS) -> _TimeGrid:
+    """Check ``t_final`` [s], ``dt`` [s] and ``samples``: N = t_final / dt whole steps, S - 1
+    dividing N, and ``motions x N`` motion-steps within ``max_steps`` (checked before N is rounded)."""
+    t_final, dt = positive(t_final, "t_final", "s"), positive(dt, "dt", "s")
     integer(samples, "samples", minimum=2)
-    steps = round(t_final / dt)
+    with np.errstate(over="ignore"):
+        exact = t_final / dt
+    check_work(f"a fixed-step batch of {motions} motion(s) over {t_final:g} s", name="dt", value=dt,
+               estimate=motions * exact, unit="motion-steps", limit=max_steps, option="max_steps")
+    steps = round(exact)
     if steps < 1 or abs(steps * dt - t_final) > STEP_ROUNDING * t_final:
         near = max(1, steps)
         raise StateError(
@@ -177,6 +179,7 @@ def simulate_batch(
     rtol: float | None = None,
     atol: float | None = None,
     max_nfev: int = 10_000_000,
+    max_steps: float = MAX_MOTION_STEPS,
 ) -> BatchTrajectory:
     r"""Integrate ``B`` motions of the arm (springs, damping and an input torque included) with a fixed step.
 
@@ -246,6 +249,8 @@ def simulate_batch(
         atol: ``"dop853"``: absolute tolerance (default 1e-12).
         max_nfev: ``"dop853"``: evaluations after which a motion stops (its ``finite``
             False, ``status`` says why).
+        max_steps: Fixed-step methods: the most motion-steps ``B x t_final / dt`` the
+            batch may ask for (default :data:`MAX_MOTION_STEPS`), refused before it starts.
 
     Returns:
         A :class:`BatchTrajectory` with ``t (S,)``, ``q (S, B, nv)``, ``v (S, B, nv)``,
@@ -275,9 +280,10 @@ def simulate_batch(
     if rtol is not None or atol is not None:
         raise StateError(f"rtol/atol are for method 'dop853'; method {method!r} takes a fixed step dt",
                          name="rtol" if rtol is not None else "atol", value=rtol if rtol is not None else atol)
-    grid = _time_grid(t_final, dt, samples)
     check_threads(threads)
-    check_output_memory(grid.samples, q_all.shape[0], arm.nv)
+    if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
+        check_output_memory(int(samples), q_all.shape[0], arm.nv)
+    grid = _time_grid(t_final, dt, samples, q_all.shape[0], max_steps)
     integrator = _integrator(method, arm, grid.h, q_all)
     _check_observer(observe)
     b_total = q_all.shape[0]
@@ -315,15 +321,13 @@ def _adaptive(arm: Arm, q_all: np.ndarray, v_all: np.ndarray, t_final: float, *,
               threads: int | None, backend: str, observe: Observer | None, tau: ArrayLike | None,
               rtol: float | None, atol: float | None, max_nfev: int) -> BatchTrajectory:
     """:func:`simulate_batch` with an adaptive method: checks, then :func:`~.adaptive.simulate_adaptive`."""
-    from ..checks import positive
-
     check_threads(threads)
     if dt is not None:
         raise StateError("method 'dop853' chooses its own steps: give rtol/atol, not dt", name="dt", value=dt)
     if observe is not None:
         raise StateError("method 'dop853' takes no observer (each motion has its own steps); use a fixed-step "
                          "method to observe every step", name="observe", value=observe)
-    t_final = _seconds("t_final", t_final)
+    t_final = positive(t_final, "t_final", "s")
     integer(samples, "samples", minimum=2)
     rtol = positive(1e-10 if rtol is None else rtol, "rtol")
     atol = positive(1e-12 if atol is None else atol, "atol")

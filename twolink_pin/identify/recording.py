@@ -9,11 +9,11 @@ every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comm
 from __future__ import annotations
 
 import csv
-import io
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,10 +21,16 @@ from numpy.typing import ArrayLike
 from ..checks import FloatArray, integer, positive
 from ..errors import StateError, TrajectoryFileError
 from ..trajectory import Trajectory
-from ..trajectory_io import FORMAT
+from ..trajectory_io import FORMAT, MAX_CSV_BYTES, bad_file, open_checked
+from ..work import check_work
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3
+#: The most samples a recording read from a file may have by default (``max_samples=``,
+#: ``--max-samples`` raise it): about 30 s of identification and 0.5 GB of regressor.
+MAX_SAMPLES = 200_000
+_FIRST_LINE = 200  #: [characters] read of a CSV's first line to tell its format
+_LONGEST_LINE = 1 << 20  #: [characters] of one line of a plain CSV log
 
 
 def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str]) -> FloatArray:
@@ -155,34 +161,55 @@ class Recording:
                    a=trajectory.a, source=source)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> Recording:
+    def load(cls, path: str | os.PathLike, *, max_samples: int | None = None) -> Recording:
         """A trajectory file (``.npz`` or ``.csv`` as :meth:`Trajectory.save` writes) or a
         plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally ``tau[JOINT] [N m]``.
 
+        Every format goes through one reader check first: a regular file (a FIFO or a
+        device is refused by its kind) of at most the format's size limit, read as UTF-8
+        with bounded lines; a plain CSV of more than ``max_samples`` rows (default
+        :data:`MAX_SAMPLES`) is refused as soon as its row ``max_samples + 1`` is read.
+
         Raises:
-            TrajectoryFileError: the file is missing or not a log.
+            TrajectoryFileError: the file is missing, not a regular file, over the limits,
+                not UTF-8 or not a log.
             StateError: a value is not finite, or the times are not strictly increasing.
         """
         path = Path(path)
+        limit = MAX_SAMPLES if max_samples is None else integer(max_samples, "max_samples", minimum=MIN_SAMPLES)
         if path.suffix.lower() == ".csv" and not _is_trajectory_csv(path):
-            return _load_plain_csv(path)
-        return cls.from_trajectory(Trajectory.load(path), source=str(path))
+            return _load_plain_csv(path, limit)
+        recording = cls.from_trajectory(Trajectory.load(path), source=str(path))
+        check_work(f"{path}", name="samples", value=len(recording), estimate=len(recording), unit="samples",
+                   limit=limit, option="max_samples (--max-samples)")
+        return recording
 
 
 def _is_trajectory_csv(path: Path) -> bool:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.readline().startswith(f"# {FORMAT}")
-    except FileNotFoundError as err:
-        raise TrajectoryFileError(f"{path}: no such file", path=str(path)) from err
-    except (OSError, UnicodeDecodeError) as err:
-        raise TrajectoryFileError(f"{path}: cannot be read as UTF-8 text ({err})", path=str(path)) from err
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            return fh.readline(_FIRST_LINE).startswith(f"# {FORMAT}")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
 
 
-def _load_plain_csv(path: Path) -> Recording:
-    text = path.read_text(encoding="utf-8")
-    rows = [r for r in csv.reader(io.StringIO("\n".join(line for line in text.split("\n")
-                                                        if not line.lstrip().startswith("#")))) if r]
+def _load_plain_csv(path: Path, max_samples: int) -> Recording:
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            lines = (line for line in _bounded(path, fh) if not line.lstrip().startswith("#"))
+            rows: list[list[str]] = []
+            for row in csv.reader(lines):
+                if not row:
+                    continue
+                rows.append(row)
+                if len(rows) > max_samples + 1:
+                    check_work(f"{path}", name="samples", value=f"more than {max_samples}",
+                               estimate=len(rows) - 1, unit="samples", limit=max_samples,
+                               option="max_samples (--max-samples)")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
+        except csv.Error as err:
+            raise bad_file(path, f"not a readable CSV ({err})") from err
     if not rows:
         raise TrajectoryFileError(f"{path}: no column header", path=str(path))
     header = [h.strip() for h in rows[0]]
@@ -208,3 +235,17 @@ def _load_plain_csv(path: Path) -> Recording:
     tau = values[:, [i for i, _ in tau_cols]] if tau_cols else None
     return Recording(t=values[:, 0], q=values[:, [i for i, _ in q_cols]], joint_names=tuple(names), tau=tau,
                      source=str(path))
+
+
+def _bounded(path: Path, fh: IO[str]) -> Iterator[str]:
+    """The lines of ``fh``, each read with a bounded ``readline`` (a file of one endless
+    line, ``/dev/zero`` renamed, is refused at :data:`_LONGEST_LINE` characters)."""
+    number = 0
+    while True:
+        text = fh.readline(_LONGEST_LINE + 1)
+        number += 1
+        if not text:
+            return
+        if len(text) > _LONGEST_LINE:
+            raise bad_file(path, f"line {number} is longer than {_LONGEST_LINE} characters")
+        yield text
