@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
-from twolink_pin import work
+from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate, work
 from twolink_pin.batch import limits, simulate_batch
 from twolink_pin.errors import StateError
 

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
-import dataclasses
 from dataclasses import asdict
 from typing import Any
 

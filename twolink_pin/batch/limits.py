@@ -43,6 +43,6 @@ def output_bytes(samples: int, batch: int, nv: int) -> int:
 
 
 def check_output_memory(samples: int, batch: int, nv: int) -> None:
-    """Refuse a batch whose output arrays would not fit in the memory available (:func:`~twolink_pin.work.check_work`)."""
+    """Refuse a batch whose output arrays would not fit in the memory available (:func:`~.work.check_work`)."""
     check_work(f"{batch} motions x {nv} joints", name="samples", value=samples,
                nbytes=output_bytes(samples, batch, nv))

@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from ..errors import TwoLinkError
+from ._common import check_outputs
 
 EXIT_USAGE = 2
 EXIT_ERROR = 1
@@ -58,6 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
+        check_outputs(args)
         return int(args.handler(args) or 0)
     except TwoLinkError as err:
         print(f"twolink {args.command}: error: {err}", file=sys.stderr)

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
+from .._atomic import check_output_name
+from ..errors import OutputPathError, ParameterError, StateError, StopRequested
 from ..numbers import parse_number
 from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
@@ -65,20 +67,44 @@ def parse_vector(text: str, what: str, nv: int | None = None) -> np.ndarray:
     return values
 
 
-def run_output(text: str) -> Path:
-    """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name in a folder that exists.
+def output_path(given: str | os.PathLike, option: str, suffixes: Sequence[str] = ()) -> Path:
+    """An output path the command will write, checked before any work: a name a file
+    can have, one of ``suffixes`` (any when empty; compared lower-case), in a folder
+    that exists (a mistyped folder is not created).  The one check of every output path.
 
     Raises:
-        TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
+        OutputPathError: naming the option, the path and what is wrong.
     """
+    path = check_output_name(given)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise OutputPathError(f"{option} {path}: expected a {' or '.join(suffixes)} file name", path=str(path))
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputPathError(f"{option} {path}: folder {folder} does not exist", path=str(path))
+    return path
+
+
+def plot_suffixes() -> tuple[str, ...]:
+    """The file suffixes matplotlib can save a figure as (``.png``, ``.pdf``, ``.svg``, ...)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    return tuple(f".{kind}" for kind in FigureCanvasAgg.get_supported_filetypes())
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check the ``--json`` and ``--plot`` outputs a parsed command line asks for with
+    :func:`output_path` (``--plot`` in a format matplotlib writes), before its handler runs."""
+    if getattr(args, "json", None):
+        output_path(args.json, "--json")
+    if getattr(args, "plot", None):
+        output_path(args.plot, "--plot", plot_suffixes())
+
+
+def run_output(text: str) -> Path:
+    """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name (:func:`output_path`)."""
     from ..trajectory_io import SUFFIXES
 
-    out = Path(text)
-    if out.suffix.lower() not in SUFFIXES:
-        raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
-    return out
+    return output_path(text, "--out", SUFFIXES)
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,14 +5,15 @@ from __future__ import annotations
 
 import argparse
 import warnings
-from pathlib import Path
 
 from .._atomic import atomic_write
-from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError
+from ..checks import integer, nonnegative, positive
+from ..errors import ExcitationWarning, IdentificationError, ParameterError, URDFError
 from ..identify import Recording, identify
+from ..identify.recording import MAX_SAMPLES, MIN_SAMPLES
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..loading import load_arm
-from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
+from ._common import _number, add_arm_arguments, arm_overrides, output_path, resolve_source
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -49,46 +50,64 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--tolerance", default=str(DEFAULT_TOLERANCE), metavar="RAD",
                         help=f"angle error that ends the validation horizon [rad] (default {DEFAULT_TOLERANCE})")
     parser.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov bound of the validation")
+    parser.add_argument("--max-samples", type=int, default=MAX_SAMPLES, metavar="N",
+                        help=f"refuse a log of more samples than N (default {MAX_SAMPLES}: about 30 s and 0.5 GB)")
     add_arm_arguments(parser)
     parser.add_argument("--out", required=True, metavar="FILE", help="output URDF with the identified values")
     parser.set_defaults(handler=run)
 
 
 def _known(items: list[str]) -> dict[str, float]:
-    out = {}
+    out: dict[str, float] = {}
     for item in items:
         name, sep, value = item.partition("=")
+        name = name.strip()
         if not sep or not name:
             raise ParameterError(f"--known {item!r}: expected NAME=VALUE", name="--known", value=item)
-        out[name.strip()] = _number(value, f"--known {name}")
+        if name in out:
+            raise ParameterError(f"--known {name} is given twice ({out[name]:g} and {value}); give it once",
+                                 name="--known", value=item)
+        out[name] = _number(value, f"--known {name}")
     return out
 
 
+def _holdout(text: str) -> float:
+    """``--holdout F``: a fraction in [0, 1); 0 for none."""
+    fraction = nonnegative(_number(text, "--holdout"), "--holdout", error=ParameterError)
+    if fraction >= 1.0:
+        raise ParameterError(f"--holdout must be a fraction of the log in [0, 1) (0 for none), got {text}",
+                             name="--holdout", value=text)
+    return fraction
+
+
 def run(args: argparse.Namespace) -> int:
-    """Identify, print the table (and the validation), write --out; exit status 0."""
-    out = Path(args.out)
-    if out.suffix.lower() != ".urdf":
-        raise OutputPathError(f"--out {out}: expected a .urdf file name", path=str(out))
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise OutputPathError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
-    holdout = _number(args.holdout, "--holdout")
-    cutoff = _number(args.cutoff, "--cutoff")
+    """Identify, print the table (and the validation), write --out; exit status 0, or 1
+    (one error line, no URDF) when the identification is not physical."""
+    out = output_path(args.out, "--out", (".urdf",))
+    holdout = _holdout(args.holdout)
+    cutoff = positive(_number(args.cutoff, "--cutoff"), "--cutoff", "Hz", error=ParameterError)
+    tolerance = positive(_number(args.tolerance, "--tolerance"), "--tolerance", "rad", error=ParameterError)
+    noise = None if args.noise is None else positive(_number(args.noise, "--noise"), "--noise", "rad",
+                                                     error=ParameterError)
+    known = _known(args.known)
+    max_samples = integer(args.max_samples, "--max-samples", minimum=MIN_SAMPLES, error=ParameterError)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         arm = load_arm(resolve_source(args.source), **arm_overrides(args))
-        recording = Recording.load(args.log)
+        recording = Recording.load(args.log, max_samples=max_samples)
         reference = None
         if recording.v is not None:  # a simulated log: its metadata names the arm that made it
             from ..trajectory import Trajectory
 
             reference = Trajectory.load(args.log).arm()
-        if args.noise is not None:
-            recording = recording.with_noise(_number(args.noise, "--noise"), args.seed)
+        if noise is not None:
+            recording = recording.with_noise(noise, args.seed)
         estimation, held_out = recording.split(holdout) if holdout > 0 else (recording, None)
-        result = identify(arm, estimation, free=True if args.free else None, known=_known(args.known),
+        result = identify(arm, estimation, free=True if args.free else None, known=known,
                           inertia=args.inertia, friction=args.friction, derivatives=args.derivatives,
-                          cutoff_hz=cutoff)
+                          cutoff_hz=cutoff, max_samples=max_samples)
         print(result.table(reference=reference))
+        result.springs()  # refuses a result that is not physical (IdentificationError: one line, exit 1)
         with_inertia = True
         try:
             identified = result.arm()
@@ -99,12 +118,12 @@ def run(args: argparse.Namespace) -> int:
         if held_out is not None:
             if args.derivatives == "filter":
                 held_out = held_out.without_derivatives()
-            check = validate(identified, held_out, tolerance=_number(args.tolerance, "--tolerance"),
-                             lyapunov=not args.no_lyapunov, cutoff_hz=cutoff)
+            check = validate(identified, held_out, tolerance=tolerance, lyapunov=not args.no_lyapunov,
+                             cutoff_hz=cutoff)
             print()
             print(check.describe())
         atomic_write(out, lambda fh: fh.write(result.urdf(inertia=with_inertia)), binary=False)
         print(f"\nsaved {out} (springs as <gazebo> springStiffness/springReference, damping in <dynamics>)")
-    for w in caught:
-        print(f"warning: {w.message}")
+    for message in dict.fromkeys(str(w.message) for w in caught):  # each once
+        print(f"warning: {message}")
     return 0

@@ -169,7 +169,9 @@ def fixes_scale(arm: Arm, parameters: Sequence[Parameter], known: Sequence[int],
     w = structural_regressor(arm, friction=friction, seed=seed)
     known = list(known)
     unknown = [i for i in range(len(parameters)) if i not in set(known)]
-    torque = w[:, known] @ np.asarray(values, dtype=float)
+    c = np.asarray(values, dtype=float)
+    peak = float(np.max(np.abs(c))) if c.size else 0.0
+    torque = w[:, known] @ (c / peak if peak > 0 else c)  # the rank test is scale-free: no overflow at 1e308
     if not np.any(torque):
         return False
     scale = np.linalg.norm(w[:, unknown], axis=0)

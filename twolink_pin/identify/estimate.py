@@ -55,12 +55,13 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from ..arm import Arm
-from ..checks import FloatArray
+from ..checks import FloatArray, integer, real
 from ..errors import ExcitationWarning, IdentificationError, StateError
 from ..trajectory import Trajectory
+from ..work import check_work
 from .base_parameters import BaseParameters, base_parameters, fixes_scale, identifiable, structural_regressor
 from .filtering import DEFAULT_CUTOFF_HZ, DEFAULT_POLYORDER, sample_rate, savitzky_golay
-from .recording import Recording
+from .recording import MAX_SAMPLES, Recording
 from .regressor import Parameter, parameter_index, parameter_values, regressor, standard_parameters
 from .result import Estimate, IdentificationResult, RestAngle
 
@@ -85,6 +86,10 @@ class _Samples:
     tau: FloatArray
     kernels: FloatArray | None  # (3, window) filter coefficients of q, v, a ("dot" form), None when recorded
     noise: FloatArray | None  # estimated angle noise per joint [rad], None when recorded
+
+
+#: Copies of the regressor an identification holds at once (full, base, weighted, normalised).
+REGRESSOR_COPIES = 4
 
 
 def _recordings(recordings: Recording | Trajectory | Sequence[Recording | Trajectory], arm: Arm) -> list[Recording]:
@@ -130,12 +135,32 @@ def _known(known: Mapping[str, float] | None, inertia: str, parameters: Sequence
     elif inertia != "identify":
         raise IdentificationError(f"inertia must be 'identify' or 'source', got {inertia!r}", name="inertia",
                                   value=inertia)
+    given: dict[int, str] = {}
     for name, value in (known or {}).items():
-        value = float(value)
-        if not np.isfinite(value):
-            raise IdentificationError(f"known {name} = {value!r} is not finite", name="known", value=value)
-        out[parameter_index(name, parameters, what="known")] = value
+        value = real(value, f"known {name}", error=IdentificationError)
+        index = parameter_index(name, parameters, what="known")
+        if index in given:
+            raise IdentificationError(f"known {name} and known {given[index]} name the same parameter "
+                                      f"{parameters[index].name}; give it once", name="known", value=name)
+        given[index] = name
+        out[index] = value
     return out
+
+
+def _finite_equations(w: FloatArray, y: FloatArray, known: Mapping[int, float], parameters: Sequence[Parameter],
+                      recordings: Sequence[Recording]) -> None:
+    """Refuse equations that overflowed: a regressor or torque that is not finite comes
+    from a known value or a motion too large to compute with (noise of 1e300 rad, k1 = 1e308)."""
+    if np.all(np.isfinite(w)) and np.all(np.isfinite(y)):
+        return
+    if not np.all(np.isfinite(w)):
+        column = int(np.flatnonzero(~np.all(np.isfinite(w), axis=0))[0])
+        raise IdentificationError(f"{', '.join(r.source for r in recordings)}: the regressor column of "
+                                  f"{parameters[column].name} overflows (angles, velocities or accelerations too "
+                                  "large to compute with)", name="recordings", value=parameters[column].name)
+    shown = ", ".join(f"{parameters[i].name} = {v:g}" for i, v in known.items())
+    raise IdentificationError(f"the torques the known values imply overflow ({shown}): a known value too large to "
+                              "compute with", name="known", value=shown)
 
 
 def _scale_error(arm: Arm, parameters: Sequence[Parameter], known: dict[int, float], friction: bool) -> str:
@@ -163,6 +188,7 @@ def identify(
     derivatives: str = "filter",
     cutoff_hz: float = DEFAULT_CUTOFF_HZ,
     polyorder: int = DEFAULT_POLYORDER,
+    max_samples: int = MAX_SAMPLES,
 ) -> IdentificationResult:
     """Identify the arm's base inertial parameters, springs (``k`` and ``k q0``), damping
     and optionally Coulomb friction from recorded motions.
@@ -186,6 +212,9 @@ def identify(
         cutoff_hz: The filter's -3 dB cut-off [Hz] (the window follows from it and the
             sample rate).
         polyorder: The filter's polynomial degree.
+        max_samples: The most samples (of all recordings) identified from, checked with
+            the regressor's memory before any is built (default
+            :data:`~twolink_pin.identify.recording.MAX_SAMPLES`).
 
     Returns:
         An :class:`IdentificationResult` (estimates, standard errors, condition number,
@@ -219,12 +248,19 @@ def identify(
     unknown = [i for i in range(len(parameters)) if i not in known_values]
     if not unknown:
         raise IdentificationError("every parameter is known; nothing to identify", name="known")
+    samples = sum(len(r) for r in recs)
+    check_work("identify", name="samples", value=samples, estimate=samples, unit="samples",
+               limit=integer(max_samples, "max_samples", minimum=1, error=IdentificationError),
+               option="max_samples (--max-samples)", nbytes=REGRESSOR_COPIES * samples * arm.nv * len(parameters) * 8,
+               error=IdentificationError)
     base = base_parameters(arm, parameters, unknown, friction=friction)
 
     blocks, how = zip(*(_samples(r, derivatives, cutoff_hz, polyorder) for r in recs))
     w_full = np.vstack([regressor(arm, s.q, s.v, s.a, friction=friction) for s in blocks])
     y = np.concatenate([np.zeros(s.tau.size) if is_free else s.tau.ravel() for s in blocks])
-    y = y - (w_full[:, known_idx] @ c if known_idx else 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = y - (w_full[:, known_idx] @ c if known_idx else 0.0)
+    _finite_equations(w_full, y, known_values, parameters, recs)
     wb = base.reduce(w_full[:, unknown])
     if wb.shape[0] <= base.size:
         raise IdentificationError(f"{wb.shape[0] // arm.nv} samples give {wb.shape[0]} equations for {base.size} "
@@ -233,7 +269,11 @@ def identify(
     prior_base = base.values(prior[unknown])
     noise = (None if all(b.kernels is None for b in blocks) else
              _AccelerationNoise(arm, blocks, friction, unknown, base.independent, known_idx, c))
-    fit = _solve(wb, y, prior_base, arm.nv, None if noise is None else noise.gram)
+    try:
+        fit = _solve(wb, y, prior_base, arm.nv, None if noise is None else noise.gram)
+    except np.linalg.LinAlgError as err:
+        raise IdentificationError(f"the least squares of {', '.join(r.source for r in recs)} failed ({err}): the "
+                                  "equations are degenerate or too large to compute with", name="recordings") from err
     theta = prior.copy()
     theta[unknown] = base.expand(fit.theta, prior[unknown])
     theta[known_idx] = c

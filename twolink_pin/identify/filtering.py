@@ -39,7 +39,7 @@ from ..errors import StateError
 DEFAULT_CUTOFF_HZ = 15.0
 #: Default polynomial degree (4: accelerations from a locally quartic fit).
 DEFAULT_POLYORDER = 4
-#: Relative spread of the sample intervals accepted as evenly spaced.
+#: Relative spread of the sample intervals accepted as evenly spaced (beyond the stamps' own rounding).
 EVEN_SPACING = 1e-6
 
 
@@ -120,7 +120,11 @@ def sample_rate(t: ArrayLike) -> float:
     t = np.asarray(t, dtype=float)
     dt = np.diff(t)
     step = float(np.mean(dt))
-    if np.max(np.abs(dt - step)) > EVEN_SPACING * step:
+    # Each stamp is rounded to its float spacing (half an ulp), so an interval between two
+    # rounded stamps is off by up to one ulp of the largest stamp: a 200 Hz log stamped in
+    # epoch seconds (t ~ 1.7e9 s, ulp 2.4e-7 s) is even to that, not to 1e-6 of 5 ms.
+    rounding = 2.0 * float(np.spacing(np.max(np.abs(t))))
+    if np.max(np.abs(dt - step)) > EVEN_SPACING * step + rounding:
         worst = int(np.argmax(np.abs(dt - step)))
         raise StateError(f"the filter needs evenly spaced samples; the interval after t = {t[worst]:.9g} s is "
                          f"{dt[worst]:.6g} s, the mean {step:.6g} s (resample the log first, or pass recorded "

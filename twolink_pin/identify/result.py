@@ -12,12 +12,16 @@ from numpy.typing import ArrayLike
 
 from ..arm import Arm
 from ..checks import FloatArray
-from ..errors import IdentificationError, URDFWarning
+from ..errors import IdentificationError, PhysicsWarning, URDFWarning
 from ..loading import load_arm
 from ..parameters import Spring
 from .regressor import Parameter, parameter_values
 from .urdf import identified_urdf
 
+#: The parameter kinds of joints (not links): a real joint has none below zero.
+PASSIVE_KINDS = ("k", "d", "fc")
+#: Standard errors below zero within which a passive estimate is noise about 0 (written as 0, warned).
+NOISE_BAND = 3.0
 #: What an estimate's ``status`` may be.
 STATUSES = ("identified", "weak", "not excited", "known")
 
@@ -146,9 +150,45 @@ class IdentificationResult:
         """Identified Coulomb friction per joint [N m], or ``None`` when not asked for."""
         return self._passive("fc") if self.friction else None
 
+    def _passive_estimates(self) -> list[tuple[str, float, float]]:
+        """``(name, value, standard error)`` of every stiffness, damping and Coulomb friction."""
+        by_name = {e.name: e for e in self.estimates}
+        out = []
+        for i, p in enumerate(self.parameters):
+            if p.kind in PASSIVE_KINDS:
+                e = by_name.get(p.name)
+                se = 0.0 if e is None or not math.isfinite(e.std_error) else e.std_error
+                out.append((p.name, float(self.standard_values[i]), float(se)))
+        return out
+
+    def not_physical(self) -> tuple[str, ...]:
+        """The passive estimates no real joint has: a stiffness, damping or Coulomb friction
+        below zero by more than :data:`NOISE_BAND` standard errors (a known value below
+        zero counts: its standard error is 0), as ``"k[joint1] = -40 (std error 0)"``.
+        Empty when the identification is physical."""
+        return tuple(f"{name} = {value:.6g} (std error {se:.3g})" for name, value, se in self._passive_estimates()
+                     if value < -NOISE_BAND * se)
+
+    def _clipped(self, kind: str) -> FloatArray:
+        """The ``kind`` estimates with values below zero set to 0: refused (IdentificationError)
+        when one is not physical, warned (PhysicsWarning) when within noise of 0."""
+        bad = self.not_physical()
+        if bad:
+            raise IdentificationError(f"the identification is not physical: {'; '.join(bad)} (below zero by more "
+                                      f"than {NOISE_BAND:g} standard errors); no arm or URDF is made of it",
+                                      name="estimates", value=bad)
+        values = self._passive(kind)
+        names = [p.name for p in self.parameters if p.kind == kind]
+        small = [f"{n} = {v:.3g}" for n, v in zip(names, values) if v < 0.0]
+        if small:
+            warnings.warn(f"{', '.join(small)} below zero within {NOISE_BAND:g} standard errors (noise about an "
+                          "absent one): written as 0", PhysicsWarning, stacklevel=3)
+        return np.clip(values, 0.0, None)
+
     def springs(self) -> tuple[Spring, ...]:
-        """Physical springs: stiffness clipped at 0, rest angle (k q0)/k (0 without a spring)."""
-        k = np.clip(self.stiffness, 0.0, None)
+        """Physical springs: stiffness clipped at 0 when within noise of it (warned; a
+        significantly negative one is refused), rest angle (k q0)/k (0 without a spring)."""
+        k = self._clipped("k")
         kq0 = self._passive("kq0")
         return tuple(Spring(float(ki), float(s / ki) if ki > 0 else 0.0) for ki, s in zip(k, kq0))
 
@@ -187,8 +227,8 @@ class IdentificationResult:
         return identified_urdf(self.source_arm, inertials=inertials,
                                stiffness=np.array([s.stiffness for s in springs]),
                                rest_angles=np.array([s.rest_angle for s in springs]),
-                               damping=np.clip(self.damping, 0.0, None),
-                               friction=None if friction is None else np.clip(friction, 0.0, None))
+                               damping=self._clipped("d"),
+                               friction=None if friction is None else self._clipped("fc"))
 
     def arm(self, *, inertia: bool = True) -> Arm:
         """An :class:`Arm` with the identified values (built from :meth:`urdf`; gravity the
