@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from ..errors import ParameterError
 from ._analysis import add_common, arm_header, load, report_warnings, vector, write_json
 from ._common import run_output
 
@@ -33,6 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--codesign", action="store_true", help="also co-design springs and motion")
     parser.add_argument("--knots", type=int, default=None, metavar="N", help="RK4 steps (default 50 per second)")
     parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
+    parser.add_argument("--max-knot-iterations", type=int, default=None, metavar="N",
+                        help="refuse a solve of more knots x (iterations + 30 for the replay) than N, checked with "
+                             "its memory before any solve (default 200000)")
     parser.add_argument("--torque-limit", default=None, metavar="TAU[,TAU...]",
                         help="per-joint torque limit [N m] (BoxFDDP)")
     parser.add_argument("--out", required=True, metavar="FILE", help="the least-effort motion, .npz or .csv")
@@ -45,15 +49,21 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
+    from ..control.optimal.solve import MAX_KNOT_ITERATIONS
+    from ..control.optimal.study import SPRING_NAMES
 
     out = run_output(args.out)
     require_crocoddyl()
     arm = load(args)
     task = parse_task(args.task, arm.nv)
     choices = [c.strip() for c in args.springs.split(",") if c.strip()]
+    if not choices:
+        raise ParameterError(f"--springs {args.springs!r}: expected one or more of {', '.join(SPRING_NAMES)}",
+                             name="--springs", value=args.springs)
     limit = None if args.torque_limit is None else vector(args.torque_limit, "--torque-limit", arm.nv)
     comparison = compare_springs(arm, task, choices=choices, codesign=args.codesign, torque_limit=limit,
                                  knots=args.knots, max_iterations=args.max_iterations,
+                                 max_knot_iterations=args.max_knot_iterations or MAX_KNOT_ITERATIONS,
                                  progress=lambda message: print(message, file=sys.stderr))
     lines = arm_header(arm)
     first = comparison.rows[0].result

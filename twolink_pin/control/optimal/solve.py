@@ -35,6 +35,7 @@ from ...checks import FloatArray, integer, json_compatible, positive
 from ...errors import StateError
 from ...simulation import simulate
 from ...trajectory import Trajectory
+from ...work import check_work
 from ..gains import check_holdable, torque_limits
 from .tasks import Task
 
@@ -44,6 +45,15 @@ TERMINAL_WEIGHT = 1e6
 MAX_ITERATIONS = 200
 #: The most knots one problem may have (each holds Crocoddyl's data of a node: ~1 KB for two joints).
 MAX_KNOTS = 100_000
+#: The work bound of one solve and its replay, in knot-iterations: ``knots x (max_iterations +
+#: REPLAY_ITERATIONS)`` at most this (``max_knot_iterations=``, ``--max-knot-iterations`` raise it):
+#: 869 knots at 200 iterations; 10 000 knots at one iteration (refused) took 58 s and 1.9 GB.
+MAX_KNOT_ITERATIONS = 200_000
+#: The replay (open loop, DOP853 at 1e-10, a torque step at every knot) costs about this many
+#: FDDP iterations per knot (measured: 0.1 s a knot against 3 ms a knot-iteration).
+REPLAY_ITERATIONS = 30
+#: [bytes] a knot holds through a solve and its replay (measured: 1.9 GB at 10 000 knots).
+KNOT_BYTES = 200_000
 
 
 @dataclass(frozen=True)
@@ -145,7 +155,8 @@ def _problem(arm: Arm, task: Task, knots: int, control_weight: float, terminal_w
 
 def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limit: ArrayLike | None = None,
                   max_iterations: int = MAX_ITERATIONS, terminal_weight: float = TERMINAL_WEIGHT,
-                  initial_torques: ArrayLike | None = None) -> OptimalMotion:
+                  initial_torques: ArrayLike | None = None,
+                  max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> OptimalMotion:
     """The minimum-effort motion of ``arm`` (its springs and damping in the model) for ``task``.
 
     Args:
@@ -156,6 +167,8 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         max_iterations: FDDP's iteration cap.
         terminal_weight: ``w_T`` of the goal penalty.
         initial_torques: Warm start ``(N, nv)`` [N m] (default: zero torque).
+        max_knot_iterations: The work bound ``N x (max_iterations + REPLAY_ITERATIONS)``,
+            checked with the memory of ``N`` knots before the problem is built.
 
     Raises:
         DependencyError: Crocoddyl is not installed.
@@ -171,6 +184,11 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if n > MAX_KNOTS:
         raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
                          f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
+    iterations = integer(max_iterations, "max_iterations", minimum=1)
+    check_work(f"optimal {task.description}, {n} knots x ({iterations} iterations + {REPLAY_ITERATIONS} for the "
+               "replay)", name="knots", value=n, estimate=n * (iterations + REPLAY_ITERATIONS),
+               unit="knot-iterations", limit=max_knot_iterations, option="max_knot_iterations "
+               "(--max-knot-iterations)", nbytes=n * KNOT_BYTES)
     limit = torque_limits(torque_limit, arm.joint_names)
     q_goal = task.x_goal[: arm.nv]
     check_holdable(limit, arm.gravity_torque(q_goal) - arm.spring_torque(q_goal), arm.joint_names,
@@ -188,7 +206,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         us0 = list(u0)
     xs0 = list(problem.rollout(us0))
     start = time.perf_counter()
-    converged = bool(solver.solve(xs0, us0, integer(max_iterations, "max_iterations", minimum=1), True))
+    converged = bool(solver.solve(xs0, us0, iterations, True))
     seconds = time.perf_counter() - start
     x, u = np.array(solver.xs), np.array(solver.us)
     accelerations = np.array([arm.forward_dynamics(x[k, : arm.nv], x[k, arm.nv :], u[k]) for k in range(n)])

@@ -38,7 +38,7 @@ from ...checks import integer, json_compatible, positive
 from ...errors import ParameterError
 from ...parameters import Spring
 from ...shipped import PAPER_SPRINGS
-from .solve import OptimalMotion, motor_energy, replay, solve_optimal
+from .solve import MAX_KNOT_ITERATIONS, OptimalMotion, motor_energy, replay, solve_optimal
 from .tasks import Task
 
 SPRING_CHOICES = ("none", "paper", "designed")
@@ -255,11 +255,14 @@ class Comparison:
 
 def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHOICES, codesign: bool = True,
                     torque_limit: ArrayLike | None = None, knots: int | None = None, max_iterations: int = 200,
-                    progress: Callable[[str], None] | None = None) -> Comparison:
-    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping."""
+                    progress: Callable[[str], None] | None = None,
+                    max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> Comparison:
+    """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping
+    (each solve within ``max_knot_iterations``, see :func:`~.solve.solve_optimal`)."""
     tell = progress or (lambda message: None)
     start = time.perf_counter()
-    options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations}
+    options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations,
+                               "max_knot_iterations": max_knot_iterations}
     rows = []
     for choice in choices:
         tell(f"{task.name}: solving with springs '{choice}'")
