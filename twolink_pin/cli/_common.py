@@ -15,8 +15,8 @@ import numpy as np
 
 from .._atomic import check_output_name
 from ..errors import OutputPathError, ParameterError, StateError, StopRequested
+from ..model.parameters import Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
-from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
 
 def resolve_source(text: str) -> Any:
@@ -102,7 +102,7 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 def run_output(text: str) -> Path:
     """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name (:func:`output_path`)."""
-    from ..trajectory_io import SUFFIXES
+    from ..simulation.trajectory_io import SUFFIXES
 
     return output_path(text, "--out", SUFFIXES)
 

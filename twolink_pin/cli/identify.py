@@ -12,7 +12,7 @@ from ..errors import ExcitationWarning, IdentificationError, ParameterError, URD
 from ..identify import Recording, identify
 from ..identify.recording import MAX_SAMPLES, MIN_SAMPLES
 from ..identify.validation import DEFAULT_TOLERANCE, validate
-from ..loading import load_arm
+from ..urdf_io.loading import load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, output_path, resolve_source
 
 
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         recording = Recording.load(args.log, max_samples=max_samples)
         reference = None
         if recording.v is not None:  # a simulated log: its metadata names the arm that made it
-            from ..trajectory import Trajectory
+            from ..simulation.trajectory import Trajectory
 
             reference = Trajectory.load(args.log).arm()
         if noise is not None:
