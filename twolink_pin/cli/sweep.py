@@ -84,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--v0", metavar="A,B", help="initial velocities [rad/s] of the joints not swept (default 0)")
     run.add_argument("--chunk", type=int, default=4096, metavar="POINTS", help="points per task (default 4096)")
     run.add_argument("--max-points", type=int, default=None, metavar="N",
-                     help="refuse a study of more points (motions) than N (default 4194304, a 2048 x 2048 map)")
+                     help="refuse a study of more points (motions) than N (default 4194304, a 2048 x 2048 map; "
+                          "100000 rows of a --points file)")
     run.add_argument("--store", required=True, metavar="OUT.zarr", help="the Zarr store (created, or resumed)")
     run.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="run on this Dask scheduler instead of a local cluster")
@@ -139,13 +140,16 @@ def _space(args: argparse.Namespace) -> Space:
         check_points(args.samples_count, "--samples-count", limit)
         return RandomSamples(tuple(parse_bounds(b) for b in args.random), args.samples_count, args.seed)
     if args.points:
-        return _read_points(args.points, limit)
+        return _read_points(args.points, MAX_LISTED_POINTS if args.max_points is None else limit)
     raise ParameterError("give the points: --grid NAME=START:STOP:N (repeatable), --random or --points",
                          name="--grid")
 
 
 #: [bytes] largest --points file read.
 MAX_POINTS_FILE_BYTES = 64 << 20
+#: Default most rows of a --points file (--max-points raises it): its rows are read as Python
+#: numbers, a million of them in about half a minute and half a gigabyte.
+MAX_LISTED_POINTS = 100_000
 
 
 def _read_points(path: str, max_points: int) -> PointList:
@@ -157,6 +161,8 @@ def _read_points(path: str, max_points: int) -> PointList:
     import csv
     import os
     import stat
+
+    import numpy as np
 
     from ..sweep.grid import PointList, check_points
 
@@ -179,6 +185,7 @@ def _read_points(path: str, max_points: int) -> PointList:
     if b"\0" in data or data.startswith(b"PK\x03\x04") or data.startswith(b"\x93NUMPY"):
         raise ParameterError(f"{what}: a binary file, not a CSV of points (a header line of variable names, "
                              "then one point a line)", name="--points", value=path)
+    check_points(max(0, data.count(b"\n") - 1), what, max_points)  # rows counted before any is parsed
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -193,8 +200,12 @@ def _read_points(path: str, max_points: int) -> PointList:
                              name="--points", value=path)
     check_points(len(rows) - 1, what, max_points)
     names = [h.strip() for h in rows[0]]
-    table = [[_number(c, f"{what} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
-    return PointList(tuple(names), tuple(tuple(r) for r in table))
+    data = [row for row in rows[1:] if row]
+    try:  # plain numbers: NumPy reads a million rows in about a second
+        return PointList.from_array(names, np.array(data, dtype=float))
+    except ValueError:  # expressions (pi/2), or a row of the wrong width: read cell by cell, naming the line
+        table = [[_number(c, f"{what} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
+        return PointList(tuple(names), tuple(tuple(r) for r in table))
 
 
 def _run(args: argparse.Namespace) -> int:

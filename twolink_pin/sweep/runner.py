@@ -112,6 +112,39 @@ def _local_cluster(workers: int | None) -> Any:
     )
 
 
+#: [s] beyond ``connect_timeout`` that a connection may take before it is given up on.
+CONNECT_GRACE = 5.0
+
+
+def _connect(client_class: Any, scheduler: str, timeout: float) -> Any:
+    """A Dask ``Client`` of ``scheduler``, made in a thread given ``timeout + CONNECT_GRACE``
+    seconds: Dask bounds the TCP connect, not a listener that accepts and never answers
+    the handshake (which would hang ``sweep --scheduler`` for ever).
+
+    Raises:
+        TimeoutError: no answer in time (the thread is left to Dask's own timeout).
+    """
+    import threading
+
+    made: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            made["client"] = client_class(scheduler, timeout=f"{timeout}s")
+        except BaseException as err:  # noqa: BLE001 -- handed to the caller's thread
+            made["error"] = err
+
+    thread = threading.Thread(target=connect, name="twolink-sweep-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + CONNECT_GRACE)
+    if thread.is_alive():
+        raise TimeoutError(f"no answer within {timeout + CONNECT_GRACE:g} s (a listener that accepts and never "
+                           "speaks Dask's protocol)")
+    if "error" in made:
+        raise made["error"]
+    return made["client"]
+
+
 def run_study(
     study: Study,
     store: str | os.PathLike,
@@ -168,7 +201,7 @@ def run_study(
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout=f"{float(connect_timeout)}s")
+                client = _connect(Client, scheduler, float(connect_timeout))
             except (OSError, TimeoutError, ValueError) as err:
                 raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
         try:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -14,10 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import integer
+from ..checks import integer, positive
 from ..errors import ParameterError
 from ..model.arm import Arm
 from ..model.parameters import Spring, TwoLinkParameters
+from ..simulation.batch.engine import MAX_MOTION_STEPS
+from ..work import check_work
 from .grid import (
     MAX_POINTS,
     PARAMETER_VARIABLES,
@@ -165,8 +166,13 @@ class Study:
     def validate(self) -> None:
         """Raise :class:`ParameterError` unless the study's times, keep list and variables fit its arm."""
         for name, value in (("t_final", self.t_final), ("dt", self.dt)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ParameterError(f"{name} must be a finite number > 0 s, got {value!r}", name=name, value=value)
+            positive(value, name, "s", error=ParameterError)
+        per_chunk = int(np.prod(self.chunk))
+        with np.errstate(over="ignore"):
+            motion_steps = per_chunk * (self.t_final / self.dt)
+        check_work(f"a sweep task (one simulate_batch) of {per_chunk} motions over {self.t_final:g} s; a smaller "
+                   "chunk (--chunk) or a longer dt lowers it", name="dt", value=self.dt, estimate=motion_steps,
+                   unit="motion-steps", limit=MAX_MOTION_STEPS, error=ParameterError)
         if self.dt > self.t_final:
             raise ParameterError(
                 f"dt = {self.dt} s is longer than t_final = {self.t_final} s", name="dt", value=self.dt
