@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from twolink_pin import ParameterError, TwoLinkParameters, load_arm
+from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm
 from twolink_pin.sweep import (
     Grid,
     PointList,
@@ -145,7 +145,7 @@ def test_study_refuses_variables_the_arm_does_not_have():
 def test_study_refuses_bad_times_and_quantities():
     with pytest.raises(ParameterError, match=r"not a whole number of steps dt = 0.03 s"):
         grid_study(ARM, ["q1=0,1"], t_final=1.0, dt=0.03)
-    with pytest.raises(ParameterError, match=r"dt must be a finite number > 0 s"):
+    with pytest.raises(StateError, match=r"dt must be finite and > 0 s"):
         grid_study(ARM, ["q1=0,1"], t_final=1.0, dt=0.0)
     with pytest.raises(ParameterError, match=r"--keep 'flips': unknown quantity"):
         grid_study(ARM, ["q1=0,1"], t_final=1.0, dt=0.01, keep=["flips"])

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import integer, positive
+from ..checks import integer, joint_vector, positive
 from ..errors import ParameterError
 from ..model.arm import Arm
 from ..model.parameters import Spring, TwoLinkParameters
@@ -73,11 +73,9 @@ def arm_from_spec(spec: dict[str, Any]) -> Arm:
     return load_arm(spec["urdf"], springs=springs, damping=spec["damping"], gravity=spec["gravity"])
 
 
-def _float_tuple(x: Any, n: int, name: str) -> tuple[float, ...]:
-    arr = np.zeros(n) if x is None else np.asarray(x, dtype=float).reshape(-1)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be {n} finite values (one per joint), got {x!r}", name=name, value=x)
-    return tuple(float(a) for a in arr)
+def _float_tuple(x: Any, joint_names: Sequence[str], name: str) -> tuple[float, ...]:
+    """One finite number per joint (zeros for ``None``), read by :func:`~..checks.joint_vector`."""
+    return tuple(joint_vector(np.zeros(len(joint_names)) if x is None else x, name, joint_names).tolist())
 
 
 def _variable_values(space: Space, name: str) -> np.ndarray:
@@ -156,7 +154,7 @@ class Study:
         check_points(space.size, f"the study's {space.kind} ({' x '.join(map(str, space.shape))})", max_points)
         study = cls(
             arm=arm_spec(arm), space=space, t_final=t_final, dt=dt, keep=tuple(keep), method=method,
-            samples=samples, q0=_float_tuple(q0, arm.nv, "q0"), v0=_float_tuple(v0, arm.nv, "v0"),
+            samples=samples, q0=_float_tuple(q0, arm.joint_names, "q0"), v0=_float_tuple(v0, arm.joint_names, "v0"),
             chunk=chunk_shape(space.shape, chunk_points), backend=backend, _arm=arm,
         )
         study.validate()
@@ -164,15 +162,16 @@ class Study:
 
     # ------------------------------------------------------------------ validation
     def validate(self) -> None:
-        """Raise :class:`ParameterError` unless the study's times, keep list and variables fit its arm."""
+        """Raise :class:`ParameterError` unless the study's keep list and variables fit its arm
+        (:class:`StateError` for times that are not numbers > 0 or ask for too many motion-steps)."""
         for name, value in (("t_final", self.t_final), ("dt", self.dt)):
-            positive(value, name, "s", error=ParameterError)
+            positive(value, name, "s")  # StateError, as simulate and simulate_batch
         per_chunk = int(np.prod(self.chunk))
         with np.errstate(over="ignore"):
             motion_steps = per_chunk * (self.t_final / self.dt)
         check_work(f"a sweep task (one simulate_batch) of {per_chunk} motions over {self.t_final:g} s; a smaller "
                    "chunk (--chunk) or a longer dt lowers it", name="dt", value=self.dt, estimate=motion_steps,
-                   unit="motion-steps", limit=MAX_MOTION_STEPS, error=ParameterError)
+                   unit="motion-steps", limit=MAX_MOTION_STEPS)
         if self.dt > self.t_final:
             raise ParameterError(
                 f"dt = {self.dt} s is longer than t_final = {self.t_final} s", name="dt", value=self.dt

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...checks import FloatArray, positive
+from ...checks import FloatArray, joint_vector, positive
 from ...errors import ParameterError, StateError
 from ...numbers import parse_number
 
@@ -43,15 +43,14 @@ class Task:
         return self.x_start.shape[0] // 2
 
 
-def _angles(x: ArrayLike, name: str) -> FloatArray:
+def _angles(x: ArrayLike, name: str, nv: int | None = None) -> FloatArray:
+    """One finite angle [rad] per joint (``nv`` of them, or as many as given), as ``checks.joint_vector`` reads it."""
     try:
         arr = np.atleast_1d(np.asarray(x, dtype=float))
     except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be angles [rad], got {x!r}", name=name, value=x) from err
-    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
-        raise StateError(f"{name} must be a finite vector of angles [rad], got {arr.tolist()}", name=name,
-                         value=arr.tolist())
-    return arr
+        raise StateError(f"{name} must be a vector of numbers [rad], got {x!r}", name=name, value=x) from err
+    n = arr.size if nv is None else nv
+    return joint_vector(arr, name, tuple(f"q{i + 1}" for i in range(n)))
 
 
 def move(q_start: ArrayLike, q_end: ArrayLike, duration: float) -> Task:
@@ -60,7 +59,8 @@ def move(q_start: ArrayLike, q_end: ArrayLike, duration: float) -> Task:
     Raises:
         StateError: non-finite angles, different lengths, or a duration that is not > 0.
     """
-    qa, qb = _angles(q_start, "q_start"), _angles(q_end, "q_end")
+    qa = _angles(q_start, "q_start")
+    qb = _angles(q_end, "q_end", qa.size)
     if qa.shape != qb.shape:
         raise StateError(f"q_start has {qa.size} angles and q_end {qb.size}", name="q_end", value=qb.tolist())
     t = positive(duration, "duration", "s")

@@ -1,0 +1,109 @@
+"""One bad value, one error, everywhere (issue 21 item 4): the same bad end time, step,
+state and gain given to every entry point that takes it raise the same error class with
+the same message shape, because each entry point reads it through ``twolink_pin.checks``.
+
+The truth each case is held to is the rule itself, written once here: a time is a real
+number (not a bool, not a string), finite and > 0 (StateError, "NAME must be a number"
+or "NAME must be finite ..."); a state has one finite number per joint (StateError
+naming the joints); a gain is finite (ParameterError naming the gain)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm, simulate, simulate_batch
+from twolink_pin.control import JointPD, run_controller
+from twolink_pin.control.optimal.tasks import move
+from twolink_pin.identify import Recording
+from twolink_pin.sweep import grid_study
+
+ARM = load_arm(TwoLinkParameters.paper())
+Q0, V0 = [0.1, 0.2], [0.0, 0.0]
+
+#: Bad times: a bool, a numeric string, NaN, infinities, zero, negative.
+BAD_TIMES = (True, "10", math.nan, math.inf, -math.inf, 0.0, -1.0)
+#: Bad states: a non-finite entry, the wrong length, not numbers.
+BAD_STATES = ([math.nan, 0.2], [0.1, math.inf], [0.1], ["a", "b"])
+#: Bad gains: non-finite.
+BAD_GAINS = (math.nan, math.inf)
+
+
+def _pd(kp: Any = 100.0) -> JointPD:
+    return JointPD(ARM, [1.0, 0.0], kp, 20.0)
+
+
+#: Entry point -> a call taking the bad end time [s].
+T_FINAL: dict[str, Callable[[Any], object]] = {
+    "simulate": lambda t: simulate(ARM, Q0, V0, t, samples=3),
+    "simulate_batch": lambda t: simulate_batch(ARM, Q0, V0, t, dt=0.01),
+    "run_controller": lambda t: run_controller(ARM, _pd(), Q0, V0, t, samples=3),
+    "sweep": lambda t: grid_study(ARM, ["q1=0,1"], t_final=t, dt=0.01),
+    "optimal": lambda t: move([0.0, 0.0], [1.0, 0.0], t),
+}
+#: Entry point -> a call taking the bad step [s].
+DT: dict[str, Callable[[Any], object]] = {
+    "simulate_batch": lambda dt: simulate_batch(ARM, Q0, V0, 1.0, dt=dt),
+    "sweep": lambda dt: grid_study(ARM, ["q1=0,1"], t_final=1.0, dt=dt),
+}
+#: Entry point -> a call taking the bad initial (or recorded) angles [rad].
+STATE: dict[str, Callable[[Any], object]] = {
+    "simulate": lambda q: simulate(ARM, q, V0, 1.0, samples=3),
+    "simulate_batch": lambda q: simulate_batch(ARM, q, V0, 1.0, dt=0.01),
+    "run_controller": lambda q: run_controller(ARM, _pd(), q, V0, 1.0, samples=3),
+    "sweep": lambda q: grid_study(ARM, ["q2=0,1"], t_final=1.0, dt=0.01, q0=q),
+    "optimal": lambda q: move(q, [1.0, 0.0], 1.0),
+    "identify": lambda q: Recording(t=[0.0, 0.1, 0.2], q=[q, Q0, Q0], joint_names=ARM.joint_names),
+}
+#: Entry point -> a call taking the bad gain.
+GAIN: dict[str, Callable[[Any], object]] = {
+    "run_controller (JointPD kp)": lambda k: _pd(kp=k),
+    "arm spring (load_arm)": lambda k: load_arm(TwoLinkParameters.paper(), damping={"joint1": k}),
+}
+
+_TIME_MESSAGE = r"must be (a number|finite)"
+
+
+def _cases(table: dict[str, Callable[[Any], object]], values: tuple) -> list:
+    return [pytest.param(name, value, id=f"{name}-{value!r}") for name in table for value in values]
+
+
+@pytest.mark.parametrize(("entry", "value"), _cases(T_FINAL, BAD_TIMES))
+def test_a_bad_end_time_is_one_error_everywhere(entry: str, value: Any) -> None:
+    with pytest.raises(StateError, match=_TIME_MESSAGE) as info:
+        T_FINAL[entry](value)
+    assert info.value.name in ("t_final", "duration")
+
+
+@pytest.mark.parametrize(("entry", "value"), _cases(DT, BAD_TIMES))
+def test_a_bad_step_is_one_error_everywhere(entry: str, value: Any) -> None:
+    with pytest.raises(StateError, match=_TIME_MESSAGE) as info:
+        DT[entry](value)
+    assert info.value.name == "dt"
+
+
+@pytest.mark.parametrize(("entry", "value"), _cases(STATE, BAD_STATES))
+def test_a_bad_state_is_one_error_everywhere(entry: str, value: Any) -> None:
+    with pytest.raises(StateError) as info:
+        STATE[entry](value)
+    message = str(info.value)
+    assert (info.value.name or "").startswith("q"), message
+    assert any(word in message for word in ("non-finite", "not finite", "shape", "number")), message
+
+
+@pytest.mark.parametrize(("entry", "value"), _cases(GAIN, BAD_GAINS))
+def test_a_bad_gain_is_one_error_everywhere(entry: str, value: Any) -> None:
+    with pytest.raises(ParameterError, match=r"must be finite|finite and >= 0"):
+        GAIN[entry](value)
+
+
+def test_good_values_of_every_kind_pass_the_same_checks() -> None:
+    # the checks can fail only where the value is bad: numpy scalars and ints are numbers
+    for t in (np.float64(0.5), 1, np.int64(1)):
+        assert simulate(ARM, Q0, V0, t, samples=3).success
+        simulate_batch(ARM, Q0, V0, t, dt=0.01 if t != 0.5 else 0.005)
+        move([0.0, 0.0], [1.0, 0.0], t)
