@@ -63,6 +63,14 @@ CLASSES: dict[int, str] = {
     19: "sweep CLI: options checked late, bad points, huge grids",
     20: "other CLI: overflow, huge pose sets, output folders",
     21: "interop: undeclared world link",
+    # issue 24: the new commands and results that claim too much
+    22: "identify: log files (FIFO, device, bytes, sizes, stamps)",
+    23: "identify: options (hold-out, known, noise, physical)",
+    24: "control: gains and spans past any work bound",
+    25: "optimal: work bound and options checked first",
+    26: "URDF joint kinds",
+    27: "numerical extremes (bits, spans, steps)",
+    28: "sweep scheduler and points",
 }
 
 OUTCOMES = ("clear", "unclear", "traceback", "hang", "crash", "silent", "leftover")

@@ -183,7 +183,18 @@ def run_study(
     distributed = _distributed()
     Client, as_completed = distributed.Client, distributed.as_completed  # noqa: N806
 
-    sweep_store = SweepStore.create_or_open(store, study)
+    remote = None
+    if scheduler is not None:  # reached before the store is made: an unreachable one leaves nothing behind
+        try:
+            remote = _connect(Client, scheduler, float(connect_timeout))
+        except (OSError, TimeoutError, ValueError) as err:
+            raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
+    try:
+        sweep_store = SweepStore.create_or_open(store, study)
+    except BaseException:
+        if remote is not None:
+            remote.close()
+        raise
     damaged = sweep_store.damaged()  # chunks recorded as done whose data fails its checksum
     sweep_store.forget(list(damaged))
     repaired = tuple(sorted(damaged.items()))
@@ -193,6 +204,8 @@ def run_study(
     if progress is not None:
         progress(skipped, total)
     if not pending:
+        if remote is not None:
+            remote.close()
         return SweepReport(sweep_store.path, total, skipped, 0, 0, study.steps, 0.0, 0, repaired)
     cluster = None
     try:
@@ -200,10 +213,8 @@ def run_study(
             cluster = _local_cluster(workers)
             client = Client(cluster)
         else:
-            try:
-                client = _connect(Client, scheduler, float(connect_timeout))
-            except (OSError, TimeoutError, ValueError) as err:
-                raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
+            assert remote is not None
+            client = remote
         try:
             try:
                 client.wait_for_workers(1, timeout=float(connect_timeout))
