@@ -22,7 +22,7 @@ _ARM = "paper"
 _CONTROL: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("kp-1e300", ("--controller", "pd", "--kp", "1e300"), ("max_nfev", "fastest mode")),
     ("kp-1e300-per-joint", ("--controller", "pd", "--kp", "1e300,1e300"), ("max_nfev",)),
-    ("kp-1e200-joint2", ("--controller", "pd", "--kp", "100,1e200"), ("max_nfev",)),
+    ("kp-1e200-joint2", ("--controller", "pd", "--kp", "100,1e200"), ("kp", "1e12 apart")),
     ("kd-1e300", ("--controller", "pd", "--kd", "1e300"), ("max_nfev", "fastest mode")),
     ("kd-1e300-computed-torque", ("--controller", "computed-torque", "--kd", "1e300"), ("max_nfev",)),
     ("kp-1e300-computed-torque", ("--controller", "computed-torque", "--kp", "1e300"), ("max_nfev",)),

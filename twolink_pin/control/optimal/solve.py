@@ -153,6 +153,27 @@ def _problem(arm: Arm, task: Task, knots: int, control_weight: float, terminal_w
     return crocoddyl.ShootingProblem(task.x_start.copy(), [step] * knots, end)
 
 
+def check_solve_work(task: Task, knots: int | None, max_iterations: int,
+                     max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> tuple[int, int]:
+    """``(knots, max_iterations)`` of a solve of ``task``, once its work bound holds:
+    ``knots x (max_iterations + REPLAY_ITERATIONS)`` within ``max_knot_iterations`` and
+    ``knots x KNOT_BYTES`` within the memory available (checked before any problem is built).
+
+    Raises:
+        StateError: bad knots or iterations, or work over the bound (naming the option that raises it).
+    """
+    n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
+    if n > MAX_KNOTS:
+        raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
+                         f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
+    iterations = integer(max_iterations, "max_iterations", minimum=1)
+    check_work(f"optimal {task.description}, {n} knots x ({iterations} iterations + {REPLAY_ITERATIONS} for the "
+               "replay)", name="knots", value=n, estimate=n * (iterations + REPLAY_ITERATIONS),
+               unit="knot-iterations", limit=max_knot_iterations, option="max_knot_iterations "
+               "(--max-knot-iterations)", nbytes=n * KNOT_BYTES)
+    return n, iterations
+
+
 def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limit: ArrayLike | None = None,
                   max_iterations: int = MAX_ITERATIONS, terminal_weight: float = TERMINAL_WEIGHT,
                   initial_torques: ArrayLike | None = None,
@@ -180,15 +201,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if task.nv != arm.nv:
         raise StateError(f"the task has {task.nv} joint(s), the arm {arm.source} {arm.nv}", name="task",
                          value=task.description)
-    n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
-    if n > MAX_KNOTS:
-        raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
-                         f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
-    iterations = integer(max_iterations, "max_iterations", minimum=1)
-    check_work(f"optimal {task.description}, {n} knots x ({iterations} iterations + {REPLAY_ITERATIONS} for the "
-               "replay)", name="knots", value=n, estimate=n * (iterations + REPLAY_ITERATIONS),
-               unit="knot-iterations", limit=max_knot_iterations, option="max_knot_iterations "
-               "(--max-knot-iterations)", nbytes=n * KNOT_BYTES)
+    n, iterations = check_solve_work(task, knots, max_iterations, max_knot_iterations)
     limit = torque_limits(torque_limit, arm.joint_names)
     q_goal = task.x_goal[: arm.nv]
     check_holdable(limit, arm.gravity_torque(q_goal) - arm.spring_torque(q_goal), arm.joint_names,

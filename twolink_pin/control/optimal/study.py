@@ -38,7 +38,7 @@ from ...errors import ParameterError
 from ...model.arm import Arm
 from ...model.parameters import Spring
 from ...urdf_io.shipped import PAPER_SPRINGS
-from .solve import MAX_KNOT_ITERATIONS, OptimalMotion, motor_energy, replay, solve_optimal
+from .solve import MAX_KNOT_ITERATIONS, OptimalMotion, check_solve_work, motor_energy, replay, solve_optimal
 from .tasks import Task
 
 SPRING_CHOICES = ("none", "paper", "designed")
@@ -259,6 +259,7 @@ def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHO
                     max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> Comparison:
     """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping
     (each solve within ``max_knot_iterations``, see :func:`~.solve.solve_optimal`)."""
+    check_solve_work(task, knots, max_iterations, max_knot_iterations)  # before the first solve is told
     tell = progress or (lambda message: None)
     start = time.perf_counter()
     options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations,
