@@ -56,8 +56,9 @@ def gain_matrix(value: ArrayLike, name: str, joint_names: Sequence[str], *, defi
     scale = max(1.0, float(np.max(np.abs(arr))))
     if definite and 0.0 < smallest <= 1e-12 * scale:
         largest = float(np.max(np.linalg.eigvalsh(arr)))
-        raise ParameterError(f"{name}'s eigenvalues span {smallest:.4g} to {largest:.4g} [{unit}], more than 1e12 apart: no float arithmetic resolves the smaller ones beside "
-                             "the larger", name=name, value=np.diag(arr).tolist())
+        raise ParameterError(f"{name}'s eigenvalues span {smallest:.4g} to {largest:.4g} [{unit}], more than 1e12 "
+                             "apart: no float arithmetic resolves the smaller ones beside the larger", name=name,
+                             value=np.diag(arr).tolist())
     if smallest < -1e-12 * scale or (definite and smallest <= 1e-12 * scale):
         what = "positive definite (every gain > 0)" if definite else "positive semidefinite (no gain < 0)"
         shown = np.diag(arr).tolist() if np.count_nonzero(arr - np.diag(np.diag(arr))) == 0 else arr.tolist()

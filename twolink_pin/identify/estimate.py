@@ -149,12 +149,17 @@ def _known(known: Mapping[str, float] | None, inertia: str, parameters: Sequence
 
 def _finite_equations(w: FloatArray, y: FloatArray, known: Mapping[int, float], parameters: Sequence[Parameter],
                       recordings: Sequence[Recording]) -> None:
-    """Refuse equations that overflowed: a regressor or torque that is not finite comes
+    """Refuse equations that overflow: the least squares sums squares of the rows, so an
+    entry over ``sqrt(float max / rows)`` overflows it; a regressor or torque that large comes
     from a known value or a motion too large to compute with (noise of 1e300 rad, k1 = 1e308)."""
-    if np.all(np.isfinite(w)) and np.all(np.isfinite(y)):
+    ceiling = float(np.sqrt(np.finfo(float).max / max(1, w.shape[0])))
+    with np.errstate(invalid="ignore"):
+        w_ok = np.all(np.abs(w) < ceiling, axis=0)
+        y_ok = bool(np.all(np.abs(y) < ceiling))
+    if np.all(w_ok) and y_ok:
         return
-    if not np.all(np.isfinite(w)):
-        column = int(np.flatnonzero(~np.all(np.isfinite(w), axis=0))[0])
+    if not np.all(w_ok):
+        column = int(np.flatnonzero(~w_ok)[0])
         raise IdentificationError(f"{', '.join(r.source for r in recordings)}: the regressor column of "
                                   f"{parameters[column].name} overflows (angles, velocities or accelerations too "
                                   "large to compute with)", name="recordings", value=parameters[column].name)
