@@ -93,10 +93,12 @@ def _sample_times(t_final: float, samples: int | None, t_eval: ArrayLike | None)
     if n > MAX_SAMPLES:
         raise StateError(f"samples = {n} is more than the {MAX_SAMPLES} a run may return", name="samples", value=n)
     times = np.linspace(0.0, t_final, n)
-    if not np.all(np.diff(times) > 0.0):
-        raise StateError(f"t_final = {t_final!r} s cannot hold {n} distinct sample times: floats that close to 0 are "
-                         f"spaced wider than t_final / {n - 1} (fewer samples or a longer t_final)", name="t_final",
-                         value=t_final)
+    if t_final / (n - 1) < np.finfo(float).tiny or not np.all(np.diff(times) > 0.0):
+        # a sample interval below the smallest normal float (2.2e-308 s) is subnormal: it
+        # has lost bits, and the times are no longer distinct or evenly spaced
+        raise StateError(f"t_final = {t_final!r} s cannot hold {n} distinct sample times: t_final / {n - 1} is below "
+                         f"the smallest normal float ({np.finfo(float).tiny:.3g} s), where times lose their bits "
+                         "(fewer samples or a longer t_final)", name="t_final", value=t_final)
     return times
 
 

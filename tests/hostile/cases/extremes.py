@@ -142,8 +142,10 @@ case("extremes/simulate-q0-1e6-at-matlab-tolerance-runs", 27, Accepted())(
 for _t, _n in ((5e-324, 921), (1e-320, 921), (5e-324, 3)):
     case(f"extremes/simulate-t-final-{_t:g}-{_n}-samples", 27, Refused(StateError, ("t_final", "distinct")))(
         lambda tmp, t=_t, n=_n: _simulate(t_final=t, samples=n))
-case("extremes/simulate-t-final-5e-324-two-samples-runs", 27, Accepted())(
+case("extremes/simulate-t-final-5e-324-two-samples", 27, Refused(StateError, ("t_final", "smallest normal")))(
     lambda tmp: _simulate(t_final=5e-324, samples=2))
+case("extremes/simulate-t-final-1e-300-two-samples-runs", 27, Accepted())(
+    lambda tmp: _simulate(t_final=1e-300, samples=2))
 for _t in (1e300, 1e20):
     case(f"extremes/simulate-t-final-{_t:g}-two-samples", 27, Refused(StateError, ("t_final", "max_nfev")))(
         lambda tmp, t=_t: _simulate(t_final=t, samples=2))
