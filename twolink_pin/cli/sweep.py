@@ -140,7 +140,7 @@ def _space(args: argparse.Namespace) -> Space:
         check_points(args.samples_count, "--samples-count", limit)
         return RandomSamples(tuple(parse_bounds(b) for b in args.random), args.samples_count, args.seed)
     if args.points:
-        return _read_points(args.points, MAX_LISTED_POINTS if args.max_points is None else limit)
+        return _read_points(args.points, MAX_LISTED_POINTS if getattr(args, "max_points", None) is None else limit)
     raise ParameterError("give the points: --grid NAME=START:STOP:N (repeatable), --random or --points",
                          name="--grid")
 

@@ -183,12 +183,15 @@ def run_study(
     distributed = _distributed()
     Client, as_completed = distributed.Client, distributed.as_completed  # noqa: N806
 
-    remote = None
-    if scheduler is not None:  # reached before the store is made: an unreachable one leaves nothing behind
+    def reach(address: str) -> Any:
         try:
-            remote = _connect(Client, scheduler, float(connect_timeout))
+            return _connect(Client, address, float(connect_timeout))
         except (OSError, TimeoutError, ValueError) as err:
-            raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
+            raise ClusterError(f"cannot reach the Dask scheduler at {address}: {err}") from err
+
+    # a new store is made only once the scheduler answers (an unreachable one leaves nothing
+    # behind); an existing one is read first (a finished study needs no cluster at all)
+    remote = reach(scheduler) if scheduler is not None and not os.path.lexists(store) else None
     try:
         sweep_store = SweepStore.create_or_open(store, study)
     except BaseException:
@@ -213,8 +216,7 @@ def run_study(
             cluster = _local_cluster(workers)
             client = Client(cluster)
         else:
-            assert remote is not None
-            client = remote
+            client = remote if remote is not None else reach(scheduler)
         try:
             try:
                 client.wait_for_workers(1, timeout=float(connect_timeout))
