@@ -101,10 +101,20 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def run_output(text: str) -> Path:
-    """``--out FILE`` of a command that saves a run: a ``.npz`` or ``.csv`` name (:func:`output_path`)."""
+    """``--out FILE`` of a command that saves a run: a ``.npz``, ``.csv`` or ``.mcap`` (ROS 2
+    bag) name (:func:`output_path`).
+
+    Raises:
+        OutputPathError: another suffix, or a missing folder (checked before any work is done).
+        DependencyError: ``.mcap`` without the rosbags package.
+    """
+    from ..simulation import rosbag_io
     from ..simulation.trajectory_io import SUFFIXES
 
-    return output_path(text, "--out", SUFFIXES)
+    out = output_path(text, "--out", (*SUFFIXES, rosbag_io.SUFFIX))
+    if out.suffix.lower() == rosbag_io.SUFFIX:
+        rosbag_io.rosbags()
+    return out
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser) -> None:

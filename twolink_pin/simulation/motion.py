@@ -6,7 +6,6 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -154,7 +153,8 @@ def simulate(
             with ``success=False``, a message and the samples reached so far.
         max_seconds: Wall-time limit [s] with the same effect (default: none).
         backend: ``"scipy"`` (the solver's Python loop on Pinocchio's ABA),
-            ``"compiled"`` (a numba kernel on the closed form, for the planar two-link arm
+            ``"compiled"`` (a numba kernel on the closed form, for the planar two-link chain
+            (``arm.is_planar_two_link``, wherever the arm came from)
             without ``torque`` or ``max_seconds``: SciPy's DOP853 step for step,
             :mod:`twolink_pin.simulation.compiled.dop853`, options ``max_step``/``first_step``; or
             MATLAB's ode45 step for step for an undamped arm, :mod:`twolink_pin.simulation.compiled.ode45`,
@@ -300,7 +300,7 @@ def _compiled_applies(backend: str, arm: Arm, method_name: str, torque: TorqueFu
     ode45 = method_name == MATLAB_ODE45
     allowed = _COMPILED_ODE45_OPTIONS if ode45 else _COMPILED_OPTIONS
     reasons = [why for why, bad in (
-        (f"{arm.source} is not the planar two-link arm built from TwoLinkParameters", not arm.is_planar_two_link),
+        (f"{arm.source} takes {arm.fast_path}", not arm.is_planar_two_link),
         (f"method {method_name!r} is not 'DOP853' or 'matlab-ode45'", method_name not in ("DOP853", MATLAB_ODE45)),
         ("an input torque is given", torque is not None),
         ("max_seconds is given", max_seconds is not None),
@@ -494,20 +494,7 @@ def _right_hand_side(arm: Arm, torque: TorqueFunction | None) -> Callable[[float
 def _metadata(
     arm: Arm, method_name: str, rtol: float, atol: float, torque: TorqueFunction | None
 ) -> TrajectoryMetadata:
-    return TrajectoryMetadata(
-        joint_names=arm.joint_names,
-        urdf=arm.urdf,
-        source=arm.source,
-        parameters=None if arm.parameters is None else asdict(arm.parameters),
-        stiffness=tuple(float(x) for x in arm.stiffness),
-        rest_angles=tuple(float(x) for x in arm.rest_angles),
-        damping=tuple(float(x) for x in arm.damping),
-        gravity=arm.gravity,
-        method=method_name,
-        rtol=float(rtol),
-        atol=float(atol),
-        has_torque=torque is not None,
-    )
+    return TrajectoryMetadata.of_arm(arm, method_name, rtol=rtol, atol=atol, has_torque=torque is not None)
 
 
 def _stopped(bad: _NonFiniteError, partial: Trajectory | None) -> SimulationError:

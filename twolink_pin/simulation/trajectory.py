@@ -20,7 +20,7 @@ from ..model.arm import Arm
 from ..model.energy import Energy
 from ..model.parameters import TwoLinkParameters
 from ..urdf_io.loading import rebuild_arm
-from . import trajectory_io
+from . import rosbag_io, trajectory_io
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,19 @@ class TrajectoryMetadata:
             "has_torque": self.has_torque,
             "extra": dict(self.extra),
         }
+
+    @classmethod
+    def of_arm(cls, arm: Arm, method: str, *, rtol: float = 0.0, atol: float = 0.0, has_torque: bool = False,
+               extra: dict[str, Any] | None = None) -> TrajectoryMetadata:
+        """The metadata of a motion of ``arm`` made by ``method`` (its description, springs,
+        damping and gravity as they are now)."""
+        return cls(
+            joint_names=arm.joint_names, urdf=arm.urdf, source=arm.source,
+            parameters=None if arm.parameters is None else dataclasses.asdict(arm.parameters),
+            stiffness=tuple(float(x) for x in arm.stiffness), rest_angles=tuple(float(x) for x in arm.rest_angles),
+            damping=tuple(float(x) for x in arm.damping), gravity=arm.gravity, method=method, rtol=float(rtol),
+            atol=float(atol), has_torque=bool(has_torque), extra=dict(extra or {}),
+        )
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any], path: str | os.PathLike = "trajectory") -> TrajectoryMetadata:
@@ -264,30 +277,38 @@ class Trajectory:
                 "dissipated": self.dissipated, "input_work": self.input_work}
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write to ``path`` (``.npz`` or ``.csv``, by suffix), atomically; returns the path.
+        """Write to ``path`` (``.npz``, ``.csv`` or ``.mcap``, by suffix), atomically; returns the path.
 
-        See :mod:`twolink_pin.simulation.trajectory_io` for the formats.
+        See :mod:`twolink_pin.simulation.trajectory_io` for the file formats and
+        :mod:`twolink_pin.simulation.rosbag_io` for the ROS 2 bag (``.mcap``: joint states, the links'
+        TF frames from the arm rebuilt from the metadata, and every array of the run).
 
         Raises:
             TrajectoryFileError: unknown suffix, missing folder or a failed write.
+            DependencyError: ``.mcap`` without the rosbags package (the ``ros`` extra).
         """
         header = trajectory_io.file_header(success=self.success, message=self.message, nfev=self.nfev,
                                            metadata=self.metadata.to_dict())
+        if Path(path).suffix.lower() == rosbag_io.SUFFIX:
+            return rosbag_io.write_run(path, header, self.arrays(), self.joint_names, self.arm())
         return trajectory_io.write(path, header, self.arrays(), self.joint_names)
 
     @classmethod
     def load(cls, path: str | os.PathLike, arm: Arm | None = None, *, max_bytes: int | None = None) -> Trajectory:
-        """Read a ``.npz`` or ``.csv`` trajectory file.
+        """Read a ``.npz`` or ``.csv`` trajectory file, or a ROS 2 bag :meth:`save` wrote (``.mcap``).
 
         When ``arm`` is given, the file must have been recorded on the same joints.
         ``max_bytes`` raises the size limit of an untrusted file (default 1 GiB for
-        ``.npz``, 256 MiB for ``.csv``; see :mod:`twolink_pin.simulation.trajectory_io`).
+        ``.npz`` and bags, 256 MiB for ``.csv``; see :mod:`twolink_pin.simulation.trajectory_io`).
 
         Raises:
             TrajectoryFileError: missing, corrupt, oversized or pickled file, metadata
                 of the wrong schema, or another arm's.
         """
-        raw = trajectory_io.read(path, max_bytes=max_bytes)
+        if rosbag_io.is_bag(path):
+            raw = rosbag_io.read_run(path, max_bytes=max_bytes)
+        else:
+            raw = trajectory_io.read(path, max_bytes=max_bytes)
         meta = TrajectoryMetadata.from_dict(raw.header["metadata"], path)
         a = raw.arrays
         trajectory = cls(

@@ -42,7 +42,7 @@ for _name, _argv, _names in _CONTROL:
         out = () if "--out" in argv else ("--out", "c.npz")
         return CliCall(("control", _ARM, *argv, *out), names)
 
-    case(f"control/{_name}", 24)(_control)
+    case(f"control/{_name}", 25)(_control)
 
 
 # ---------------------------------------------------------------------- optimal (class 25)
@@ -68,7 +68,7 @@ for _name, _argv, _names in _OPTIMAL:
         out = () if "--out" in argv else ("--out", "o.npz")
         return CliCall(("optimal", _ARM, "--task", "move:0,0:1,0:2", *argv, *out), names)
 
-    case(f"optimal/{_name}", 25)(_optimal)
+    case(f"optimal/{_name}", 26)(_optimal)
 
 
 # ---------------------------------------------------------------------- URDF joint kinds (class 26)
@@ -81,7 +81,7 @@ for _kind in ("prismatic", "floating", "planar", "spherical", "Revolute", "CONTI
         text = swap(_JOINT2, f'<joint name="joint2" type="{kind}">')
         return lambda: load_arm(text)
 
-    case(f"joints/type-{_kind.strip() or 'empty'}{'-spaced' if _kind.endswith(' ') else ''}", 26,
+    case(f"joints/type-{_kind.strip() or 'empty'}{'-spaced' if _kind.endswith(' ') else ''}", 27,
          Refused(URDFError, ("joint2", "supported types")))(_kind_case)
 
 
@@ -89,7 +89,7 @@ def _one_joint(arm: object) -> None:
     assert arm.nv == 1 and arm.joint_names == ("joint1",), arm.joint_names  # type: ignore[attr-defined]
 
 
-@case("joints/joint2-fixed-leaves-one-joint", 26, Accepted(_one_joint))
+@case("joints/joint2-fixed-leaves-one-joint", 27, Accepted(_one_joint))
 def _fixed(tmp: Path):  # noqa: ANN202
     from twolink_pin import load_arm
 
@@ -112,7 +112,7 @@ for _axis in ("0 0 2", "0 0 1e-3", "0.0 0.0 7"):
 
         return lambda: load_arm(swap('<axis xyz="0.0 0.0 1.0" />', f'<axis xyz="{axis}" />'))
 
-    case(f"joints/axis-{_axis.replace(' ', '_')}", 26, Accepted(_same_dynamics_as_the_unit_axis))(_axis_case)
+    case(f"joints/axis-{_axis.replace(' ', '_')}", 27, Accepted(_same_dynamics_as_the_unit_axis))(_axis_case)
 
 for _axis, _names in (("0 0 0", ("zero axis",)), ("0 0 nan", ("not finite",)), ("1 0", ("3 numbers",))):
     def _bad_axis(tmp: Path, axis: str = _axis):  # noqa: ANN202
@@ -120,7 +120,7 @@ for _axis, _names in (("0 0 0", ("zero axis",)), ("0 0 nan", ("not finite",)), (
 
         return lambda: load_arm(swap('<axis xyz="0.0 0.0 1.0" />', f'<axis xyz="{axis}" />'))
 
-    case(f"joints/axis-{_axis.replace(' ', '_')}", 26, Refused(URDFError, _names))(_bad_axis)
+    case(f"joints/axis-{_axis.replace(' ', '_')}", 27, Refused(URDFError, _names))(_bad_axis)
 
 
 # ---------------------------------------------------------------------- numerical extremes (class 27)
@@ -132,25 +132,25 @@ def _simulate(**kwargs):  # noqa: ANN003, ANN202
 
 
 for _q in (1e16, -1e16, 1e10, 1e6):
-    case(f"extremes/simulate-q0-{_q:g}", 27, Refused(StateError, ("q0", "represented")))(
+    case(f"extremes/simulate-q0-{_q:g}", 28, Refused(StateError, ("q0", "represented")))(
         lambda tmp, q=_q: _simulate(q0=[q, 0.2]))
 for _v in (1e16, 1e7):
-    case(f"extremes/simulate-v0-{_v:g}", 27, Refused(StateError, ("v0", "represented")))(
+    case(f"extremes/simulate-v0-{_v:g}", 28, Refused(StateError, ("v0", "represented")))(
         lambda tmp, v=_v: _simulate(v0=[0.0, v]))
-case("extremes/simulate-q0-1e6-at-matlab-tolerance-runs", 27, Accepted())(
+case("extremes/simulate-q0-1e6-at-matlab-tolerance-runs", 28, Accepted())(
     lambda tmp: _simulate(q0=[1e6, 0.2], method="matlab-ode45", samples=3))
 for _t, _n in ((5e-324, 921), (1e-320, 921), (5e-324, 3)):
-    case(f"extremes/simulate-t-final-{_t:g}-{_n}-samples", 27, Refused(StateError, ("t_final", "distinct")))(
+    case(f"extremes/simulate-t-final-{_t:g}-{_n}-samples", 28, Refused(StateError, ("t_final", "distinct")))(
         lambda tmp, t=_t, n=_n: _simulate(t_final=t, samples=n))
-case("extremes/simulate-t-final-5e-324-two-samples", 27, Refused(StateError, ("t_final", "smallest normal")))(
+case("extremes/simulate-t-final-5e-324-two-samples", 28, Refused(StateError, ("t_final", "smallest normal")))(
     lambda tmp: _simulate(t_final=5e-324, samples=2))
-case("extremes/simulate-t-final-1e-300-two-samples-runs", 27, Accepted())(
+case("extremes/simulate-t-final-1e-300-two-samples-runs", 28, Accepted())(
     lambda tmp: _simulate(t_final=1e-300, samples=2))
 for _t in (1e300, 1e20):
-    case(f"extremes/simulate-t-final-{_t:g}-two-samples", 27, Refused(StateError, ("t_final", "max_nfev")))(
+    case(f"extremes/simulate-t-final-{_t:g}-two-samples", 28, Refused(StateError, ("t_final", "max_nfev")))(
         lambda tmp, t=_t: _simulate(t_final=t, samples=2))
 for _t in (True, "10", np.bool_(True)):
-    case(f"extremes/simulate-t-final-{_t!r}", 27, Refused(StateError, ("t_final", "number")))(
+    case(f"extremes/simulate-t-final-{_t!r}", 28, Refused(StateError, ("t_final", "number")))(
         lambda tmp, t=_t: _simulate(t_final=t))
 
 
@@ -164,12 +164,12 @@ def _batch(**kwargs):  # noqa: ANN003, ANN202
 
 for _dt in (5e-324, 1e-300, 1e-12):
     for _method in ("rk4", "euler"):
-        case(f"extremes/batch-{_method}-dt-{_dt:g}", 27, Refused(StateError, ("dt", "max_steps")))(
+        case(f"extremes/batch-{_method}-dt-{_dt:g}", 28, Refused(StateError, ("dt", "max_steps")))(
             lambda tmp, dt=_dt, m=_method: _batch(dt=dt, method=m))
-case("extremes/batch-dt-1e-12-bound-raised-still-a-whole-number-check", 27, Refused(StateError, ("samples",)))(
+case("extremes/batch-dt-1e-12-bound-raised-still-a-whole-number-check", 28, Refused(StateError, ("samples",)))(
     lambda tmp: _batch(t_final=1e-9, dt=1e-12, samples=7, max_steps=1e20))
 for _t in (True, "1"):
-    case(f"extremes/batch-t-final-{_t!r}", 27, Refused(StateError, ("t_final", "number")))(
+    case(f"extremes/batch-t-final-{_t!r}", 28, Refused(StateError, ("t_final", "number")))(
         lambda tmp, t=_t: _batch(t_final=t))
 
 
@@ -179,9 +179,9 @@ def _ledger_told(run: object) -> None:
     assert run.success == (drift <= 1e-2), (run.success, drift, run.message)  # type: ignore[attr-defined]
 
 
-case("extremes/simulate-q0-4e5-ledger-verdict-matches", 27, Accepted(_ledger_told))(
+case("extremes/simulate-q0-4e5-ledger-verdict-matches", 28, Accepted(_ledger_told))(
     lambda tmp: _simulate(q0=[4e5, 0.2], samples=11))
-case("extremes/simulate-paper-ledger-verdict-matches", 27, Accepted(_ledger_told))(
+case("extremes/simulate-paper-ledger-verdict-matches", 28, Accepted(_ledger_told))(
     lambda tmp: _simulate(q0=[1.0, 0.5], t_final=5.0, samples=11))
 
 
@@ -201,10 +201,10 @@ for _rows, _extra in ((1_000_000, ()), (200_000, ()), (5000, ("--max-points", "4
         return CliCall((*_SWEEP[:-2], "--points", _points(tmp, rows), *extra, "--store", "s.zarr"),
                        ("p.csv", "--max-points"))
 
-    case(f"sweep/points-{_rows}-rows{'-limit-lowered' if _extra else ''}", 28, produces=("p.csv",))(_many)
+    case(f"sweep/points-{_rows}-rows{'-limit-lowered' if _extra else ''}", 29, produces=("p.csv",))(_many)
 
 for _dt in ("1e-12", "1e-300", "5e-324"):
-    case(f"sweep/dt-{_dt}", 28)(lambda tmp, dt=_dt: CliCall(
+    case(f"sweep/dt-{_dt}", 29)(lambda tmp, dt=_dt: CliCall(
         ("sweep", "run", _ARM, "--grid", "q1=0:1:8", "--t-final", "1", "--dt", dt, "--store", "s.zarr"), ("dt",)))
 
 
@@ -229,4 +229,4 @@ for _accept in (True, False):
         return CliCall(("sweep", "run", _ARM, "--grid", "q1=0:1:4", "--t-final", "1", "--dt", "0.01",
                         "--store", "s.zarr", "--scheduler", f"tcp://127.0.0.1:{port}"), ("Dask scheduler",))
 
-    case(f"sweep/scheduler-that-{'accepts-and-' if _accept else 'queues-and-'}never-answers", 28)(_scheduler)
+    case(f"sweep/scheduler-that-{'accepts-and-' if _accept else 'queues-and-'}never-answers", 29)(_scheduler)

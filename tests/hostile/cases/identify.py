@@ -43,9 +43,9 @@ for _suffix in (".csv", ".npz", ".CSV"):
         (tmp / f"log{suffix}").mkdir()
         return _identify(f"log{suffix}", "--known", "k1=40", names=(f"log{suffix}", "folder"))
 
-    case(f"identify/fifo-named-log{_suffix}", 22, produces=(f"log{_suffix}",))(_fifo)
-    case(f"identify/dev-zero-named-log{_suffix}", 22, produces=(f"log{_suffix}",))(_device)
-    case(f"identify/folder-named-log{_suffix}", 22)(_folder)
+    case(f"identify/fifo-named-log{_suffix}", 23, produces=(f"log{_suffix}",))(_fifo)
+    case(f"identify/dev-zero-named-log{_suffix}", 23, produces=(f"log{_suffix}",))(_device)
+    case(f"identify/folder-named-log{_suffix}", 23)(_folder)
 
 for _line in (2, 3, 50):
     def _latin1(tmp: Path, line: int = _line):  # noqa: ANN202
@@ -54,10 +54,10 @@ for _line in (2, 3, 50):
         (tmp / "log.csv").write_bytes(b"\n".join(rows))
         return _identify("log.csv", "--known", "k1=40", names=("log.csv", "UTF-8"))
 
-    case(f"identify/latin-1-byte-at-line-{_line}", 22, produces=("log.csv",))(_latin1)
+    case(f"identify/latin-1-byte-at-line-{_line}", 23, produces=("log.csv",))(_latin1)
 
 
-@case("identify/one-endless-line", 22, produces=("log.csv",))
+@case("identify/one-endless-line", 23, produces=("log.csv",))
 def _endless(tmp: Path):  # noqa: ANN202
     (tmp / "log.csv").write_bytes(_HEADER.encode() + b"1" * (3 << 20))
     return _identify("log.csv", "--known", "k1=40", names=("log.csv", "longer than"))
@@ -69,10 +69,10 @@ for _rows, _limit in ((1000, "500"), (5000, "4999"), (300_000, None)):
         extra = ("--max-samples", limit) if limit else ()
         return _identify("log.csv", "--known", "k1=40", *extra, names=("log.csv", "max_samples", "--max-samples"))
 
-    case(f"identify/log-of-{_rows}-rows-over-{_limit or 'the-default'}", 22, produces=("log.csv",))(_too_long)
+    case(f"identify/log-of-{_rows}-rows-over-{_limit or 'the-default'}", 23, produces=("log.csv",))(_too_long)
 
 
-@case("identify/header-only", 22, Refused(StateError, ("log.csv", "samples")), produces=("log.csv",))
+@case("identify/header-only", 23, Refused(StateError, ("log.csv", "samples")), produces=("log.csv",))
 def _header_only(tmp: Path):  # noqa: ANN202
     from twolink_pin.identify import Recording
 
@@ -80,7 +80,7 @@ def _header_only(tmp: Path):  # noqa: ANN202
     return lambda: Recording.load(tmp / "log.csv")
 
 
-@case("identify/empty-file", 22, Refused(TrajectoryFileError, ("log.csv", "header")), produces=("log.csv",))
+@case("identify/empty-file", 23, Refused(TrajectoryFileError, ("log.csv", "header")), produces=("log.csv",))
 def _empty(tmp: Path):  # noqa: ANN202
     from twolink_pin.identify import Recording
 
@@ -100,10 +100,10 @@ for _t0 in (1.7e9, 1.7e8, 4.1e6, 0.0):
         _csv_log(tmp / "log.csv", 2000, t0=t0)
         return lambda: sample_rate(Recording.load(tmp / "log.csv").t)
 
-    case(f"identify/200-hz-stamped-from-{_t0:g}-s", 22, Accepted(_rate_is_200), produces=("log.csv",))(_epoch)
+    case(f"identify/200-hz-stamped-from-{_t0:g}-s", 23, Accepted(_rate_is_200), produces=("log.csv",))(_epoch)
 
 
-@case("identify/really-uneven-epoch-stamps", 22, Refused(StateError, ("evenly spaced",)), produces=("log.csv",))
+@case("identify/really-uneven-epoch-stamps", 23, Refused(StateError, ("evenly spaced",)), produces=("log.csv",))
 def _uneven(tmp: Path):  # noqa: ANN202 -- one interval 2 % long at 1.7e9 s is still refused
     from twolink_pin.identify import Recording
     from twolink_pin.identify.filtering import sample_rate
@@ -142,14 +142,14 @@ for _name, _options, _names in _OPTION_CASES:
         _csv_log(tmp / "log.csv")
         return _identify("log.csv", *options, names=names)
 
-    case(f"identify/{_name}", 23, produces=("log.csv",))(_option)
+    case(f"identify/{_name}", 24, produces=("log.csv",))(_option)
 
 for _out, _names in (("id.txt", (".urdf",)), ("missing/id.urdf", ("missing",)), ("id.URDF.bak", (".urdf",))):
     def _bad_out(tmp: Path, out: str = _out, names: tuple[str, ...] = _names):  # noqa: ANN202
         _csv_log(tmp / "log.csv")
         return CliCall(("identify", "paper", "log.csv", "--free", "--known", "k1=40", "--out", out), names)
 
-    case(f"identify/out-{_out.replace('/', '-')}", 23, produces=("log.csv",))(_bad_out)
+    case(f"identify/out-{_out.replace('/', '-')}", 24, produces=("log.csv",))(_bad_out)
 
 
 def _sprung_log(tmp: Path) -> str:
@@ -167,11 +167,11 @@ for _known in ("k1=-40", "k2=-15", "d1=-0.1"):
         return _identify(_sprung_log(tmp), "--known", known, "--derivatives", "recorded",
                          names=("not physical", "below zero"))
 
-    case(f"identify/known-{_known}-makes-it-not-physical", 23, produces=("log.npz",),
+    case(f"identify/known-{_known}-makes-it-not-physical", 24, produces=("log.npz",),
          time_ceiling=120.0)(_negative)
 
 
-@case("identify/library-known-negative-refuses-the-urdf", 23, Refused(IdentificationError, ("not physical",)),
+@case("identify/library-known-negative-refuses-the-urdf", 24, Refused(IdentificationError, ("not physical",)),
       time_ceiling=120.0)
 def _library_negative(tmp: Path):  # noqa: ANN202
     from twolink_pin import TwoLinkParameters, load_arm
