@@ -200,9 +200,9 @@ def _read_points(path: str, max_points: int) -> PointList:
                              name="--points", value=path)
     check_points(len(rows) - 1, what, max_points)
     names = [h.strip() for h in rows[0]]
-    data = [row for row in rows[1:] if row]
+    cells = [row for row in rows[1:] if row]
     try:  # plain numbers: NumPy reads a million rows in about a second
-        return PointList.from_array(names, np.array(data, dtype=float))
+        return PointList.from_array(names, np.array(cells, dtype=float))
     except ValueError:  # expressions (pi/2), or a row of the wrong width: read cell by cell, naming the line
         table = [[_number(c, f"{what} line {i + 2}") for c in row] for i, row in enumerate(rows[1:]) if row]
         return PointList(tuple(names), tuple(tuple(r) for r in table))
