@@ -13,12 +13,12 @@ message's stamp, resampled to the median period when irregular
 from __future__ import annotations
 
 import csv
-import io
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import scipy.integrate
@@ -30,11 +30,17 @@ from ..model.arm import Arm
 from ..model.energy import Energy
 from ..simulation import rosbag_io
 from ..simulation.trajectory import Trajectory, TrajectoryMetadata
-from ..simulation.trajectory_io import FORMAT
+from ..simulation.trajectory_io import FORMAT, MAX_CSV_BYTES, bad_file, open_checked
+from ..work import check_work
 from .filtering import DEFAULT_CUTOFF_HZ, even_samples, sample_rate, savitzky_golay
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3
+#: The most samples a recording read from a file may have by default (``max_samples=``,
+#: ``--max-samples`` raise it): about 30 s of identification and 0.5 GB of regressor.
+MAX_SAMPLES = 200_000
+_FIRST_LINE = 200  #: [characters] read of a CSV's first line to tell its format
+_LONGEST_LINE = 1 << 20  #: [characters] of one line of a plain CSV log
 
 
 def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str], source: str) -> FloatArray:
@@ -197,7 +203,8 @@ class Recording:
 
     @classmethod
     def load(cls, path: str | os.PathLike, *, topic: str = rosbag_io.TOPIC, joints: Sequence[str] | None = None,
-             max_bytes: int | None = None, max_messages: int | None = None) -> Recording:
+             max_bytes: int | None = None, max_messages: int | None = None,
+             max_samples: int | None = None) -> Recording:
         """A trajectory file (``.npz``, ``.csv`` or ``.mcap`` as :meth:`Trajectory.save`
         writes), a plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally
         ``tau[JOINT] [N m]``, or a robot's ROS 2 bag (a rosbag2 folder or a ``.mcap`` file).
@@ -211,6 +218,11 @@ class Recording:
         ``max_bytes`` and ``max_messages`` raise the bag's limits
         (:mod:`twolink_pin.simulation.rosbag_io`).
 
+        Every format goes through one reader check first: a regular file (a FIFO or a
+        device is refused by its kind) of at most the format's size limit, read as UTF-8
+        with bounded lines; a plain CSV of more than ``max_samples`` rows (default
+        :data:`MAX_SAMPLES`) is refused as soon as its row ``max_samples + 1`` is read.
+
         Raises:
             TrajectoryFileError: the file is missing or not a log; a bag without the topic,
                 with another message type on it, corrupt, truncated, a joint missing,
@@ -218,8 +230,14 @@ class Recording:
             StateError: a value is not finite, the times are not strictly increasing, or a
                 bag's gap is too long to fill.
             DependencyError: a bag without the rosbags package (the ``ros`` extra).
+
+        Every file goes through one reader check first: a regular file (a FIFO or a device
+        is refused by its kind) within its size limit, read as UTF-8 with bounded lines; a
+        log of more than ``max_samples`` samples (default :data:`MAX_SAMPLES`; a plain CSV as
+        soon as its row ``max_samples + 1`` is read) is refused.
         """
         path = Path(path)
+        limit = MAX_SAMPLES if max_samples is None else integer(max_samples, "max_samples", minimum=MIN_SAMPLES)
         if rosbag_io.is_bag(path):
             limits = {"max_bytes": max_bytes, "max_messages": max_messages}
             if topic == rosbag_io.TOPIC and rosbag_io.has_run_header(path, **limits):
@@ -227,9 +245,11 @@ class Recording:
                 return recording if joints is None else recording.columns(joints)
             return _load_bag(path, topic, joints, **limits)
         if path.suffix.lower() == ".csv" and not _is_trajectory_csv(path):
-            recording = _load_plain_csv(path)
+            recording = _load_plain_csv(path, limit)
         else:
             recording = cls.from_trajectory(Trajectory.load(path), source=str(path))
+        check_work(f"{path}", name="samples", value=len(recording), estimate=len(recording), unit="samples",
+                   limit=limit, option="max_samples (--max-samples)")
         return recording if joints is None else recording.columns(joints)
 
     def columns(self, joints: Sequence[str]) -> Recording:
@@ -280,19 +300,30 @@ def _load_bag(path: Path, topic: str, joints: Sequence[str] | None, **limits: in
 
 
 def _is_trajectory_csv(path: Path) -> bool:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.readline().startswith(f"# {FORMAT}")
-    except FileNotFoundError as err:
-        raise TrajectoryFileError(f"{path}: no such file", path=str(path)) from err
-    except (OSError, UnicodeDecodeError) as err:
-        raise TrajectoryFileError(f"{path}: cannot be read as UTF-8 text ({err})", path=str(path)) from err
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            return fh.readline(_FIRST_LINE).startswith(f"# {FORMAT}")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
 
 
-def _load_plain_csv(path: Path) -> Recording:
-    text = path.read_text(encoding="utf-8")
-    rows = [r for r in csv.reader(io.StringIO("\n".join(line for line in text.split("\n")
-                                                        if not line.lstrip().startswith("#")))) if r]
+def _load_plain_csv(path: Path, max_samples: int) -> Recording:
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            lines = (line for line in _bounded(path, fh) if not line.lstrip().startswith("#"))
+            rows: list[list[str]] = []
+            for row in csv.reader(lines):
+                if not row:
+                    continue
+                rows.append(row)
+                if len(rows) > max_samples + 1:
+                    check_work(f"{path}", name="samples", value=f"more than {max_samples}",
+                               estimate=len(rows) - 1, unit="samples", limit=max_samples,
+                               option="max_samples (--max-samples)")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
+        except csv.Error as err:
+            raise bad_file(path, f"not a readable CSV ({err})") from err
     if not rows:
         raise TrajectoryFileError(f"{path}: no column header", path=str(path))
     header = [h.strip() for h in rows[0]]
@@ -318,3 +349,17 @@ def _load_plain_csv(path: Path) -> Recording:
     tau = values[:, [i for i, _ in tau_cols]] if tau_cols else None
     return Recording(t=values[:, 0], q=values[:, [i for i, _ in q_cols]], joint_names=tuple(names), tau=tau,
                      source=str(path))
+
+
+def _bounded(path: Path, fh: IO[str]) -> Iterator[str]:
+    """The lines of ``fh``, each read with a bounded ``readline`` (a file of one endless
+    line, ``/dev/zero`` renamed, is refused at :data:`_LONGEST_LINE` characters)."""
+    number = 0
+    while True:
+        text = fh.readline(_LONGEST_LINE + 1)
+        number += 1
+        if not text:
+            return
+        if len(text) > _LONGEST_LINE:
+            raise bad_file(path, f"line {number} is longer than {_LONGEST_LINE} characters")
+        yield text

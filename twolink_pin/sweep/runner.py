@@ -112,6 +112,39 @@ def _local_cluster(workers: int | None) -> Any:
     )
 
 
+#: [s] beyond ``connect_timeout`` that a connection may take before it is given up on.
+CONNECT_GRACE = 5.0
+
+
+def _connect(client_class: Any, scheduler: str, timeout: float) -> Any:
+    """A Dask ``Client`` of ``scheduler``, made in a thread given ``timeout + CONNECT_GRACE``
+    seconds: Dask bounds the TCP connect, not a listener that accepts and never answers
+    the handshake (which would hang ``sweep --scheduler`` for ever).
+
+    Raises:
+        TimeoutError: no answer in time (the thread is left to Dask's own timeout).
+    """
+    import threading
+
+    made: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            made["client"] = client_class(scheduler, timeout=f"{timeout}s")
+        except BaseException as err:  # noqa: BLE001 -- handed to the caller's thread
+            made["error"] = err
+
+    thread = threading.Thread(target=connect, name="twolink-sweep-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + CONNECT_GRACE)
+    if thread.is_alive():
+        raise TimeoutError(f"no answer within {timeout + CONNECT_GRACE:g} s (a listener that accepts and never "
+                           "speaks Dask's protocol)")
+    if "error" in made:
+        raise made["error"]
+    return made["client"]
+
+
 def run_study(
     study: Study,
     store: str | os.PathLike,
@@ -150,7 +183,21 @@ def run_study(
     distributed = _distributed()
     Client, as_completed = distributed.Client, distributed.as_completed  # noqa: N806
 
-    sweep_store = SweepStore.create_or_open(store, study)
+    def reach(address: str) -> Any:
+        try:
+            return _connect(Client, address, float(connect_timeout))
+        except (OSError, TimeoutError, ValueError) as err:
+            raise ClusterError(f"cannot reach the Dask scheduler at {address}: {err}") from err
+
+    # a new store is made only once the scheduler answers (an unreachable one leaves nothing
+    # behind); an existing one is read first (a finished study needs no cluster at all)
+    remote = reach(scheduler) if scheduler is not None and not os.path.lexists(store) else None
+    try:
+        sweep_store = SweepStore.create_or_open(store, study)
+    except BaseException:
+        if remote is not None:
+            remote.close()
+        raise
     damaged = sweep_store.damaged()  # chunks recorded as done whose data fails its checksum
     sweep_store.forget(list(damaged))
     repaired = tuple(sorted(damaged.items()))
@@ -160,6 +207,8 @@ def run_study(
     if progress is not None:
         progress(skipped, total)
     if not pending:
+        if remote is not None:
+            remote.close()
         return SweepReport(sweep_store.path, total, skipped, 0, 0, study.steps, 0.0, 0, repaired)
     cluster = None
     try:
@@ -167,10 +216,7 @@ def run_study(
             cluster = _local_cluster(workers)
             client = Client(cluster)
         else:
-            try:
-                client = Client(scheduler, timeout=f"{float(connect_timeout)}s")
-            except (OSError, TimeoutError, ValueError) as err:
-                raise ClusterError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from err
+            client = remote if remote is not None else reach(scheduler)
         try:
             try:
                 client.wait_for_workers(1, timeout=float(connect_timeout))

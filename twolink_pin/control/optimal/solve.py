@@ -49,6 +49,7 @@ from ...model.arm import Arm
 from ...model.energy import Energy
 from ...simulation.motion import simulate
 from ...simulation.trajectory import Trajectory
+from ...work import check_work
 from ..gains import check_holdable, torque_limits
 from .tasks import Task
 
@@ -58,6 +59,15 @@ TERMINAL_WEIGHT = 1e6
 MAX_ITERATIONS = 200
 #: The most knots one problem may have (each holds Crocoddyl's data of a node: ~1 KB for two joints).
 MAX_KNOTS = 100_000
+#: The work bound of one solve and its replay, in knot-iterations: ``knots x (max_iterations +
+#: REPLAY_ITERATIONS)`` at most this (``max_knot_iterations=``, ``--max-knot-iterations`` raise it):
+#: 869 knots at 200 iterations; 10 000 knots at one iteration (refused) took 58 s and 1.9 GB.
+MAX_KNOT_ITERATIONS = 200_000
+#: The replay (open loop, DOP853 at 1e-10, a torque step at every knot) costs about this many
+#: FDDP iterations per knot (measured: 0.1 s a knot against 3 ms a knot-iteration).
+REPLAY_ITERATIONS = 30
+#: [bytes] a knot holds through a solve and its replay (measured: 1.9 GB at 10 000 knots).
+KNOT_BYTES = 200_000
 #: Default goal tolerance (angles [rad], velocities [rad/s]): the largest joint error a
 #: result may end with and be "solved".
 GOAL_TOLERANCE = (2e-3, 1e-2)
@@ -245,10 +255,32 @@ def _problem(arm: Arm, task: Task, knots: int, control_weight: float, terminal_w
     return crocoddyl.ShootingProblem(task.x_start.copy(), [step] * knots, end)
 
 
+def check_solve_work(task: Task, knots: int | None, max_iterations: int,
+                     max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> tuple[int, int]:
+    """``(knots, max_iterations)`` of a solve of ``task``, once its work bound holds:
+    ``knots x (max_iterations + REPLAY_ITERATIONS)`` within ``max_knot_iterations`` and
+    ``knots x KNOT_BYTES`` within the memory available (checked before any problem is built).
+
+    Raises:
+        StateError: bad knots or iterations, or work over the bound (naming the option that raises it).
+    """
+    n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
+    if n > MAX_KNOTS:
+        raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
+                         f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
+    iterations = integer(max_iterations, "max_iterations", minimum=1)
+    check_work(f"optimal {task.description}, {n} knots x ({iterations} iterations + {REPLAY_ITERATIONS} for the "
+               "replay)", name="knots", value=n, estimate=n * (iterations + REPLAY_ITERATIONS),
+               unit="knot-iterations", limit=max_knot_iterations, option="max_knot_iterations "
+               "(--max-knot-iterations)", nbytes=n * KNOT_BYTES)
+    return n, iterations
+
+
 def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limit: ArrayLike | None = None,
                   max_iterations: int = MAX_ITERATIONS, terminal_weight: float = TERMINAL_WEIGHT,
                   initial_torques: ArrayLike | None = None,
-                  goal_tolerance: ArrayLike | None = None) -> OptimalMotion:
+                  goal_tolerance: ArrayLike | None = None,
+                  max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> OptimalMotion:
     """The minimum-effort motion of ``arm`` (its springs and damping in the model) for ``task``.
 
     Args:
@@ -261,6 +293,8 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         initial_torques: Warm start ``(N, nv)`` [N m] (default: zero torque).
         goal_tolerance: ``(rad, rad/s)`` or one number for both (default :data:`GOAL_TOLERANCE`):
             how near the goal the end must be for the status ``"solved"``.
+        max_knot_iterations: The work bound ``N x (max_iterations + REPLAY_ITERATIONS)``,
+            checked with the memory of ``N`` knots before the problem is built.
 
     Raises:
         DependencyError: Crocoddyl is not installed.
@@ -273,10 +307,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if task.nv != arm.nv:
         raise StateError(f"the task has {task.nv} joint(s), the arm {arm.source} {arm.nv}", name="task",
                          value=task.description)
-    n = integer(knots if knots is not None else max(2, round(KNOTS_PER_SECOND * task.duration)), "knots", minimum=2)
-    if n > MAX_KNOTS:
-        raise StateError(f"knots = {n} is more than the {MAX_KNOTS} one problem may have (a {task.duration:g} s task "
-                         f"at {KNOTS_PER_SECOND} knots/s by default: pass knots=)", name="knots", value=n)
+    n, iterations = check_solve_work(task, knots, max_iterations, max_knot_iterations)
     if task.duration / n < MIN_STEP:
         raise StateError(f"a {task.duration:g} s task over {n} knots has steps of {task.duration / n:.3g} s, shorter "
                          f"than the {MIN_STEP:g} s a problem may have (no motor moves an arm that fast)",
@@ -299,7 +330,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
         us0 = list(u0)
     xs0 = list(problem.rollout(us0))
     start = time.perf_counter()
-    converged = bool(solver.solve(xs0, us0, integer(max_iterations, "max_iterations", minimum=1), True))
+    converged = bool(solver.solve(xs0, us0, iterations, True))
     seconds = time.perf_counter() - start
     x, u = np.array(solver.xs), np.array(solver.us)
     gains = np.array(solver.K).reshape(n, arm.nv, 2 * arm.nv)  # Crocoddyl: u = u_k - K_k diff(x_k, x)

@@ -39,7 +39,7 @@ from ...errors import ParameterError
 from ...model.arm import Arm
 from ...model.parameters import Spring
 from ...simulation.trajectory import Trajectory
-from .solve import GoalError, OptimalMotion, motor_energy, replay, solve_optimal
+from .solve import MAX_KNOT_ITERATIONS, GoalError, OptimalMotion, check_solve_work, motor_energy, replay, solve_optimal
 from .tasks import Task
 
 SPRING_CHOICES = ("none", "designed")
@@ -292,16 +292,19 @@ def compare_springs(arm: Arm, task: Task, *, choices: Sequence[str] = SPRING_CHO
                     named: NamedSprings | None = None, codesign: bool = True,
                     torque_limit: ArrayLike | None = None, knots: int | None = None, max_iterations: int = 200,
                     goal_tolerance: ArrayLike | None = None,
-                    progress: Callable[[str], None] | None = None) -> Comparison:
+                    progress: Callable[[str], None] | None = None,
+                    max_knot_iterations: float = MAX_KNOT_ITERATIONS) -> Comparison:
     """Solve ``task`` with each spring set of ``choices`` (and co-design), on ``arm``'s inertia and damping.
 
     ``choices`` are names of :func:`spring_set`: ``"none"``, ``"designed"``, ``"arm"`` or a
-    key of ``named`` (spring sets given by the caller); ``goal_tolerance``: see :func:`solve_optimal`.
+    key of ``named`` (spring sets given by the caller); ``goal_tolerance``: see :func:`solve_optimal`;
+    each solve within ``max_knot_iterations`` (checked once before the first).
     """
+    check_solve_work(task, knots, max_iterations, max_knot_iterations)  # before the first solve is told
     tell = progress or (lambda message: None)
     start = time.perf_counter()
     options: dict[str, Any] = {"torque_limit": torque_limit, "knots": knots, "max_iterations": max_iterations,
-                               "goal_tolerance": goal_tolerance}
+                               "goal_tolerance": goal_tolerance, "max_knot_iterations": max_knot_iterations}
     rows = []
     for choice in choices:
         tell(f"{task.name}: solving with springs '{choice}'")
