@@ -1,7 +1,7 @@
 """Section 7: the paper's arm read from its URDF against the same arm built from
 :class:`~twolink_pin.TwoLinkParameters`, on the same work, in one run.
 
-``urdf/twolink_springs.urdf`` is ``TwoLinkParameters.paper()`` with its springs at
+``urdf/twolink_springs.urdf`` is ``TwoLinkParameters.paper("printed")`` with its springs at
 g = 9.81 m/s^2: the same model, so it must run as fast.  Timed: ``simulate_batch`` (RK4,
 dt 1 ms, B = 2000 motions, 1 s; B = 200 with --quick) and one ``simulate`` (10 s from the
 paper's start, rtol 1e-10), each the median of five runs after a warm-up, the two arms
@@ -30,8 +30,8 @@ REPEATS = 5
 def arms() -> dict[str, Any]:
     """The URDF arm and the parameter-built arm it describes."""
     return {"urdf": load_arm(shipped_urdf_path("twolink_springs.urdf")),
-            "parameters": load_arm(TwoLinkParameters.paper(), springs=[Spring(40.0, math.pi / 2), Spring(15.0, 0.0)],
-                                   gravity=9.81)}
+            "parameters": load_arm(TwoLinkParameters.paper("printed"),
+                                   springs=[Spring(40.0, math.pi / 2), Spring(15.0, 0.0)], gravity=9.81)}
 
 
 def run(*, quick: bool, repeats: int = REPEATS) -> dict[str, Any]:

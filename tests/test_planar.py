@@ -118,10 +118,11 @@ def test_a_spatial_arm_takes_pinocchio():
 
 
 def test_the_urdf_arm_is_the_parameter_built_arm(rng):
-    """urdf/twolink_springs.urdf and TwoLinkParameters.paper() with its springs at g 9.81:
-    the same path, the same constants and accelerations equal to 1e-12."""
+    """urdf/twolink_springs.urdf and TwoLinkParameters.paper("printed") (the reading the
+    shipped URDFs hold) with its springs at g 9.81: the same path, the same constants and
+    accelerations equal to 1e-12."""
     from_urdf = load_arm(shipped_urdf_path("twolink_springs.urdf"))
-    from_parameters = load_arm(TwoLinkParameters.paper(), springs=SPRINGS, gravity=9.81)
+    from_parameters = load_arm(TwoLinkParameters.paper("printed"), springs=SPRINGS, gravity=9.81)
     assert from_urdf.fast_path == from_parameters.fast_path == planar.COMPILED
     assert from_urdf.planar == from_parameters.planar
     q = rng.uniform(-math.pi, math.pi, (16, 2))
