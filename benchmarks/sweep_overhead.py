@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
+from twolink_pin._atomic import write_text
 from twolink_pin.batch import simulate_batch
 from twolink_pin.parameters import InertiaReading
 from twolink_pin.sweep import StepObserver, SweepStore, grid_study, plot_map, run_study
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     text = json.dumps(result, indent=2)
     print(text)
     if args.json is not None:
-        args.json.write_text(text + "\n", encoding="utf-8")
+        write_text(args.json, text + "\n")
     return 0
 
 

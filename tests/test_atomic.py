@@ -16,6 +16,7 @@ import pytest
 
 from twolink_pin import _atomic
 from twolink_pin._atomic import atomic_write, umask, write_bytes, write_text
+from twolink_pin.errors import OutputPathError
 
 posix_only = pytest.mark.skipif(os.name != "posix", reason="file modes and the umask are POSIX")
 
@@ -136,5 +137,5 @@ def test_a_taken_temporary_name_is_skipped(tmp_path, monkeypatch):
 
 
 def test_a_missing_folder_is_refused(tmp_path):
-    with pytest.raises(FileNotFoundError, match="does not exist"):
+    with pytest.raises(OutputPathError, match="does not exist"):
         write_text(tmp_path / "no" / "such.txt", "x")

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import Spring, Trajectory, TrajectoryFileError, TwoLinkParameters, load_arm, simulate
+from twolink_pin.errors import OutputPathError
 from twolink_pin.shipped import paper_urdf, shipped_urdf_path
 
 FIELDS = ("t", "q", "v", "a", "tau", "dissipated", "input_work")
@@ -179,7 +180,7 @@ def test_missing_file_and_unknown_suffix_are_refused(driven, tmp_path):
         Trajectory.load(tmp_path / "nothere.npz")
     with pytest.raises(TrajectoryFileError, match=r"unknown trajectory format '\.txt'"):
         driven.save(tmp_path / "run.txt")
-    with pytest.raises(TrajectoryFileError, match="does not exist"):
+    with pytest.raises(OutputPathError, match="does not exist"):
         driven.save(tmp_path / "no" / "run.npz")
 
 

@@ -16,17 +16,23 @@ target whose writing process is gone (a save killed with SIGKILL or a power cut 
 remove its own); a temporary of a live process is never touched.  A name no file can
 have (a NUL, an empty name, more than 255 bytes, or an existing folder) is refused with
 :class:`~twolink_pin.errors.OutputPathError` before anything is written.
+
+An OSError met while writing (a full disk, a read-only file system, no permission) is
+the same :class:`~twolink_pin.errors.OutputPathError`, naming the path and the cause;
+the old file is kept and the temporary removed.  A command writing several files
+wraps them in :func:`all_or_none`, so that a failure on one leaves none of them written.
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import os
 import re
 import secrets
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -43,20 +49,22 @@ _MAX_PATH_BYTES = 4096  #: Linux's PATH_MAX, the terminating NUL included
 
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], object], *, binary: bool) -> Path:
     """Call ``write(fh)`` on a temporary file next to ``path``, then ``os.replace`` it
-    (what ``write`` returns is ignored).
+    (what ``write`` returns is ignored).  Inside :func:`all_or_none` the rename waits
+    for the end of the block.
 
     Raises:
-        FileNotFoundError: the folder of ``path`` does not exist.
-        OutputPathError: ``path`` is a name no file can have, or an existing folder.
+        OutputPathError: ``path`` is a name no file can have, an existing folder, in a
+            folder that does not exist, or cannot be written (a full disk, a read-only
+            file system, no permission: the message names the path and the cause); the
+            old file is kept and no temporary is left.
     """
-    path = check_output_name(path)
+    path = check_writable(path)
     folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"folder {folder} does not exist")
-    if path.is_dir():
-        raise OutputPathError(f"{path}: is a folder; give a file name to write", path=str(path))
     remove_stale_temporaries(path)
-    fd, tmp = _create_temporary(folder, path.name)
+    try:
+        fd, tmp = _create_temporary(folder, path.name)
+    except OSError as err:
+        raise cannot_write(path, err) from err
     try:
         mode = "wb" if binary else "w"
         kwargs: dict[str, Any] = {} if binary else {"encoding": "utf-8", "newline": ""}
@@ -64,12 +72,91 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], object], *,
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+        pending = _PENDING.get()
+        if pending is None:
+            os.replace(tmp, path)
+        else:
+            pending.append((tmp, path))
+    except BaseException as err:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(err, OSError):
+            raise cannot_write(path, err) from err
         raise
     return path
+
+
+def os_cause(err: OSError) -> str:
+    """What an OSError says, with its errno's name: ``No space left on device, ENOSPC``."""
+    code = errno.errorcode.get(err.errno or 0)
+    return f"{err.strerror or err}{f', {code}' if code else ''}"
+
+
+def cannot_write(path: str | os.PathLike, err: OSError) -> OutputPathError:
+    """The library's error for an OSError met writing ``path``: the path and the cause."""
+    return OutputPathError(f"{os.fspath(path)}: cannot be written ({os_cause(err)})", path=os.fspath(path))
+
+
+def check_writable(path: str | os.PathLike) -> Path:
+    """``path`` as a :class:`~pathlib.Path` once a file could be written there: a name a
+    file can have (:func:`check_output_name`), not a folder, in a folder that exists and
+    that this process may write (a read-only file system or a folder without write
+    permission is seen here, before any work; a full disk only when writing).
+
+    Raises:
+        OutputPathError: naming the path and what is wrong.
+    """
+    path = check_output_name(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+    if path.is_dir():
+        raise OutputPathError(f"{path}: is a folder; give a file name to write", path=str(path))
+    if not os.access(folder, os.W_OK | os.X_OK):
+        try:
+            read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+        except OSError:
+            read_only = False
+        why = "the folder is on a read-only file system" if read_only else "no permission to write in the folder"
+        raise OutputPathError(f"{path}: cannot be written ({why} {folder})", path=str(path))
+    return path
+
+
+_PENDING: contextvars.ContextVar[list[tuple[Path, Path]] | None] = contextvars.ContextVar("_PENDING", default=None)
+
+
+@contextlib.contextmanager
+def all_or_none() -> Iterator[None]:
+    """Within the block, :func:`atomic_write` writes each file to its temporary but
+    renames none: at the end of the block every one is renamed into place, or, if the
+    block raises (a full disk on the second file, Ctrl-C), every temporary is removed and
+    every old file is kept.  For a command writing several outputs (a run and its JSON,
+    a report and its figures): a failure leaves none of them half-done.  Nested blocks
+    join the outer one."""
+    if _PENDING.get() is not None:
+        yield
+        return
+    pending: list[tuple[Path, Path]] = []
+    token = _PENDING.set(pending)
+    try:
+        yield
+    except BaseException:
+        _discard(pending)
+        raise
+    finally:
+        _PENDING.reset(token)
+    for done, (tmp, path) in enumerate(pending):
+        try:
+            os.replace(tmp, path)
+        except OSError as err:
+            _discard(pending[done:])
+            raise cannot_write(path, err) from err
+
+
+def _discard(pending: list[tuple[Path, Path]]) -> None:
+    for tmp, _path in pending:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

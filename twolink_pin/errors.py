@@ -185,6 +185,25 @@ class StopRequested(KeyboardInterrupt):
         self.signum = signum
 
 
+class StandardOutputFailed(BaseException):  # noqa: N818 -- an end of the command, like KeyboardInterrupt
+    """The command line's standard output cannot be written (a pipe closed by its reader,
+    a full disk, a closed descriptor).
+
+    Not an :class:`Exception`, so no ``except Exception`` on the way swallows it; the
+    ``twolink`` entry point turns it into an exit status (141 for a closed pipe, else 1
+    with one line on stderr).
+
+    Attributes:
+        errno: The errno of the failed write (``errno.EPIPE``, ``errno.ENOSPC``, ...).
+        strerror: Its text.
+    """
+
+    def __init__(self, err: OSError):
+        super().__init__(err.strerror or str(err))
+        self.errno = err.errno
+        self.strerror = err.strerror or str(err)
+
+
 class VizError(TwoLinkError):
     """Something the browser viewer (``twolink_pin.viz``) cannot show: a geometry, an
     arm/trajectory mismatch, an output file."""

@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from ._atomic import write_text
 from .errors import URDFError
 from .parameters import Spring, TwoLinkParameters
 from .resources import urdf_path
@@ -56,7 +57,7 @@ def write_all(folder: Path) -> list[Path]:
     out = []
     for name, make in SHIPPED.items():
         path = folder / name
-        path.write_text(make(), encoding="utf-8")
+        write_text(path, make())
         out.append(path)
     return out
 

@@ -216,16 +216,6 @@ def _open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
         raise bad_file(path, f"cannot be read ({err.strerror or err})") from err
 
 
-# ---------------------------------------------------------------------- atomic write
-def _atomic_write(path: Path, write: Callable[[Any], None], *, binary: bool) -> None:
-    try:
-        atomic_write(path, write, binary=binary)
-    except FileNotFoundError as err:
-        raise TrajectoryFileError(f"{path}: {err}", path=str(path)) from err
-    except OSError as err:
-        raise TrajectoryFileError(f"{path}: cannot be written ({err.strerror or err})", path=str(path)) from err
-
-
 def _suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
@@ -240,7 +230,7 @@ def _save_npz(path: Path, header: dict[str, Any], arrays: dict[str, np.ndarray])
     # Any: a **dict of arrays might also fill np.savez(allow_pickle: bool), which mypy refuses.
     out: dict[str, Any] = {name: np.asarray(arrays[name], dtype=float) for name in ARRAY_NAMES}
     out["metadata"] = np.array([json.dumps(header)])
-    _atomic_write(path, lambda fh: np.savez(fh, **out), binary=True)
+    atomic_write(path, lambda fh: np.savez(fh, **out), binary=True)
 
 
 def _read_exactly(fh: IO[bytes], n: int) -> bytes:
@@ -381,7 +371,7 @@ def _save_csv(path: Path, header: dict[str, Any], arrays: dict[str, np.ndarray],
         for row in table.tolist():
             writer.writerow([repr(x) for x in row])
 
-    _atomic_write(path, write, binary=False)
+    atomic_write(path, write, binary=False)
 
 
 def _line(fh: IO[str], limit: int, path: Path, number: int, what: str) -> str:

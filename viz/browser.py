@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from twolink_pin._atomic import write_bytes
 from twolink_pin.errors import VizError
 
 if TYPE_CHECKING:
@@ -228,7 +229,7 @@ def screenshots(page: Path, times: list[float], out: Path) -> list[Path]:
         for t in times:
             browser.evaluate(f"window.twolink.seek({float(t)!r}); window.twolink.drawn()")
             path = out / f"{page.stem}_t{t:g}.png"
-            path.write_bytes(browser.screenshot())
+            write_bytes(path, browser.screenshot())
             paths.append(path)
         own = ("data:", "blob:", page.resolve().as_uri())
         external = [r.url for r in browser.requests if not r.url.startswith(own)]

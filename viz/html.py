@@ -152,15 +152,13 @@ def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fp
 
     Raises:
         TrajectoryMismatchError: the trajectory's joints are not the arm's.
-        VizError: bad fps, a geometry that cannot be drawn, or the file cannot be written.
+        VizError: bad fps, a geometry that cannot be drawn, or a missing folder.
+        OutputPathError: the file cannot be written (full disk, read-only folder).
     """
     text = page_html(arm, trajectory, fps=fps, title=title).encode("utf-8")
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise VizError(f"cannot write {target}: the folder {folder} does not exist")
-    try:
-        write_bytes(target, text)
-    except OSError as err:
-        raise VizError(f"cannot write {target}: {err}") from err
+    write_bytes(target, text)  # an OSError (full disk, read-only) is an OutputPathError naming the path
     return len(text)

@@ -5,14 +5,16 @@ Each subcommand lives in its own module of this package and exposes
 function ``(args) -> int``) as a default.  Modules are discovered, so adding a
 subcommand touches no other file.  Errors of the library (:class:`TwoLinkError`) and
 bad arguments end the program with one line on stderr and a non-zero status; no
-traceback reaches the user.  Ctrl-C ends it with status 130 (``interrupted``); a
-serving command (``view``, ``modes --view``) also takes SIGTERM, and ends with 143
-(``terminated``).
+traceback reaches the user.  Ctrl-C ends it with status 130 (``interrupted``), SIGTERM
+with 143 (``terminated``), SIGHUP with 129, each after unwinding (temporaries removed,
+servers stopped).  A stdout that cannot be written, any name in any locale: see
+:mod:`._streams`.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import pkgutil
 import signal
@@ -20,7 +22,9 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ..errors import TwoLinkError
+from .._atomic import os_cause
+from ..errors import StandardOutputFailed, TwoLinkError
+from ._streams import EXIT_PIPE, say, standard_streams
 
 EXIT_USAGE = 2
 EXIT_ERROR = 1
@@ -52,23 +56,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twolink`` console script; returns the exit status."""
+    with standard_streams() as closed:
+        if closed is not None:
+            say(f"twolink: error: {closed.strerror} (EBADF); redirect it to a file or /dev/null")
+            return EXIT_ERROR
+        try:
+            return _run(argv)
+        except StandardOutputFailed as err:
+            if err.errno == errno.EPIPE:  # the reader is gone (| head): quiet, as a tool killed by SIGPIPE
+                return EXIT_PIPE
+            say(f"twolink: error: cannot write to standard output ({os_cause(OSError(err.errno, err.strerror))})")
+            return EXIT_ERROR
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "handler", None) is None:
         parser.print_help()
         return EXIT_USAGE
     try:
-        return int(args.handler(args) or 0)
+        status = int(args.handler(args) or 0)
+        sys.stdout.flush()  # a full or closed stdout is told here, not at exit
+        return status
     except TwoLinkError as err:
-        print(f"twolink {args.command}: error: {err}", file=sys.stderr)
+        say(f"twolink {args.command}: error: {err}")
         return EXIT_ERROR
-    except KeyboardInterrupt as err:  # Ctrl-C, or StopRequested (SIGINT, SIGTERM)
+    except KeyboardInterrupt as err:  # Ctrl-C, or StopRequested (SIGINT, SIGTERM, SIGHUP)
         signum = getattr(err, "signum", signal.SIGINT)
-        what = "terminated" if signum == signal.SIGTERM else "interrupted"
-        print(f"twolink {args.command}: {what}", file=sys.stderr)
+        what = {signal.SIGTERM: "terminated", signal.SIGHUP: "hung up"}.get(signum, "interrupted")
+        say(f"twolink {args.command}: {what}")
         return 128 + signum
-    except BrokenPipeError:
-        return EXIT_ERROR
 
 
 if __name__ == "__main__":

@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._atomic import check_output_name, write_text
+from .._atomic import check_writable, write_text
 from ..arm import Arm
 from ..checks import json_compatible
-from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
+from ..errors import ParameterError, StateError, TwoLinkWarning
 from ..loading import load_arm
 from ..numbers import parse_number as number
 from ._common import add_arm_arguments, arm_overrides, resolve_source
@@ -149,19 +149,16 @@ def load(args: argparse.Namespace) -> Arm:
 
 
 def check_output_folders(*paths: str | os.PathLike | None) -> None:
-    """Refuse, before any work, an output (``--json``, ``--plot``) whose folder does not
-    exist or whose name no file can have; ``None`` (not asked for) is skipped.
+    """Refuse, before any work, an output (``--json``, ``--plot``) that cannot be written
+    (:func:`~twolink_pin._atomic.check_writable`: a missing or read-only folder, a name no
+    file can have); ``None`` (not asked for) is skipped.
 
     Raises:
         OutputPathError: naming the path.
     """
     for given in paths:
-        if given is None:
-            continue
-        path = check_output_name(given)
-        folder = path.parent if str(path.parent) else Path(".")
-        if not folder.is_dir():
-            raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+        if given is not None:
+            check_writable(given)
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:

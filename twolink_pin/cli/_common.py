@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import check_writable
 from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
 from ..numbers import parse_number
 from ..parameters import Spring, TwoLinkParameters, inertia_reading
@@ -70,6 +71,7 @@ def run_output(text: str) -> Path:
 
     Raises:
         TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
+        OutputPathError: a folder that cannot be written (read-only, no permission).
     """
     from ..trajectory_io import SUFFIXES
 
@@ -78,7 +80,7 @@ def run_output(text: str) -> Path:
         raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
     if not (out.parent if str(out.parent) else Path(".")).is_dir():
         raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
-    return out
+    return check_writable(out)
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser) -> None:

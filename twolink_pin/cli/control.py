@@ -8,8 +8,20 @@ import math
 
 import numpy as np
 
+from .._atomic import all_or_none
 from ..errors import StateError
-from ._analysis import add_common, arm_header, fmt_vec, load, number, parse_motion, report_warnings, vector, write_json
+from ._analysis import (
+    add_common,
+    arm_header,
+    check_output_folders,
+    fmt_vec,
+    load,
+    number,
+    parse_motion,
+    report_warnings,
+    vector,
+    write_json,
+)
 from ._common import run_output
 
 CONTROLLERS = ("pd", "computed-torque", "lqr")
@@ -66,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     from ..control.gains import torque_limits
 
     out = run_output(args.out)
+    check_output_folders(args.json)
     arm = load(args)
     nv = arm.nv
     upright = np.zeros(nv)
@@ -111,12 +124,15 @@ def run(args: argparse.Namespace) -> int:
     print("\n".join(lines))
     meta = dataclasses.replace(trajectory.metadata, extra={**trajectory.metadata.extra,
                                                            "controller": controller.describe()})
-    dataclasses.replace(trajectory, metadata=meta).save(out)
+    with all_or_none():  # a full disk on the JSON leaves the run unwritten too
+        dataclasses.replace(trajectory, metadata=meta).save(out)
+        if args.json:
+            data = {"source": arm.source, "report": report.to_dict(), "success": trajectory.success}
+            if region is not None:
+                data["region_of_attraction"] = {"radii": region.radii, "caught": region.caught,
+                                                "radius": region.radius}
+            write_json(args.json, data)
     print(f"saved {out} (replay it with: twolink view {out})")
     if args.json:
-        data = {"source": arm.source, "report": report.to_dict(), "success": trajectory.success}
-        if region is not None:
-            data["region_of_attraction"] = {"radii": region.radii, "caught": region.caught, "radius": region.radius}
-        write_json(args.json, data)
         print(f"wrote {args.json}")
     return 0 if trajectory.success else 1

@@ -7,7 +7,7 @@ import argparse
 import warnings
 from pathlib import Path
 
-from .._atomic import atomic_write
+from .._atomic import atomic_write, check_writable
 from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         raise OutputPathError(f"--out {out}: expected a .urdf file name", path=str(out))
     if not (out.parent if str(out.parent) else Path(".")).is_dir():
         raise OutputPathError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
+    check_writable(out)
     holdout = _number(args.holdout, "--holdout")
     cutoff = _number(args.cutoff, "--cutoff")
     with warnings.catch_warnings(record=True) as caught:

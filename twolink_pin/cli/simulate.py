@@ -5,15 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import StateError, TrajectoryFileError
+from ..errors import StateError
 from ..loading import load_arm
 from ..simulation import MATLAB_ODE45, METHODS, simulate
-from ..trajectory_io import SUFFIXES
-from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
+from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source, run_output
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad], the paper's Section 5 initial angles
 PAPER_T_FINAL = 10.0  # [s]
@@ -61,11 +59,7 @@ def _state(text: str | None, what: str, nv: int, default: np.ndarray) -> np.ndar
 
 def run(args: argparse.Namespace) -> int:
     """Integrate one motion, save it to --out and print its summary; exit status 1 if the integrator gave up, else 0."""
-    out = Path(args.out)
-    if out.suffix.lower() not in SUFFIXES:
-        raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
+    out = run_output(args.out)
     t_final = _number(args.t_final, "--t-final")
     samples: int | None = None if args.method == MATLAB_ODE45 else PAPER_SAMPLES
     if args.samples is not None:

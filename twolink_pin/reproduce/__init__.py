@@ -14,6 +14,7 @@ them, ``ctx.results`` the data of the sections before.  One module per section:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import time
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .._atomic import all_or_none, check_writable
 from ..errors import OutputPathError
 from ..parameters import InertiaReading
 from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
@@ -81,8 +83,11 @@ def reproduce(
         sections: ``(key, section)`` pairs to run instead of :data:`SECTIONS`.
         progress: Optional callable ``progress(message: str)`` told of each step.
 
+    Every file is written, or (on an error, a full disk, Ctrl-C) none: the old files
+    are kept and a folder made for the run is removed.
+
     Raises:
-        OutputPathError: the folder cannot be created.
+        OutputPathError: the folder cannot be created, or a file cannot be written.
     """
     start = time.perf_counter()
     out = Path(out_dir)
@@ -90,10 +95,23 @@ def reproduce(
     if not parent.is_dir():  # make the folder asked for, never a chain of folders above it
         raise OutputPathError(f"{out}: cannot create the output folder (its parent {parent} is not a folder)",
                               path=str(out))
+    created = not out.exists()
     try:
         out.mkdir(exist_ok=True)
     except OSError as err:
         raise OutputPathError(f"{out}: cannot create the output folder ({err.strerror or err})", path=str(out)) from err
+    try:
+        check_writable(out / "report.md")  # a read-only folder is refused before the runs
+        with all_or_none():  # a full disk on the last figure leaves none of the files, old ones kept
+            return _reproduce(out, sections, progress, start)
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # the folder made for this run, left empty by all_or_none
+        raise
+
+
+def _reproduce(out: Path, sections: list[tuple[str, Section]] | None, progress: Any, start: float) -> Reproduction:
     tell = progress or (lambda message: None)
     ctx = Context(out_dir=out)
     tell("simulating the paper's run under each inertia reading")

@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import remove_stale_temporaries, temporary_prefix, umask
+from .._atomic import os_cause, remove_stale_temporaries, temporary_prefix, umask
 from ..errors import DependencyError, StoreError, TwoLinkError
 from .grid import Grid, Region, region_shape
 from .quantities import stored_arrays
@@ -153,12 +153,20 @@ class SweepStore:
         if not parent.is_dir():
             raise StoreError(f"{label}: folder {parent} does not exist", path=label)
         remove_stale_temporaries(path, folders=True)  # left by a creation that was killed
-        tmp = Path(tempfile.mkdtemp(prefix=f"{temporary_prefix(path.name)}{os.getpid()}.", suffix=".tmp",
-                                    dir=parent))
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=f"{temporary_prefix(path.name)}{os.getpid()}.", suffix=".tmp",
+                                        dir=parent))
+        except OSError as err:
+            raise _cannot_write(path, err) from err
         try:
             os.chmod(tmp, 0o777 & ~umask())  # mkdtemp makes it private; a store is an ordinary folder
             _initialise(tmp, study)
             os.replace(tmp, path)
+        except OSError as err:
+            shutil.rmtree(tmp, ignore_errors=True)
+            if path.is_dir():  # another process created it meanwhile: join it (or refuse another study)
+                return cls.create_or_open(path, study)
+            raise _cannot_write(path, err) from err
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
@@ -283,7 +291,18 @@ class SweepStore:
 
     # ------------------------------------------------------------------ data
     def write_chunk(self, index: Sequence[int], arrays: dict[str, np.ndarray]) -> None:
-        """Write one chunk of every stored array, then its completion record."""
+        """Write one chunk of every stored array, then its completion record.
+
+        Raises:
+            StoreError: a chunk of the wrong shape, or the store cannot be written (a full
+                disk, a read-only file system: the chunk stays pending for the next run).
+        """
+        try:
+            self._write_chunk(index, arrays)
+        except OSError as err:
+            raise _cannot_write(self.path, err, f"chunk {tuple(index)}") from err
+
+    def _write_chunk(self, index: Sequence[int], arrays: dict[str, np.ndarray]) -> None:
         region = self.study.region(index)
         shape = region_shape(region)
         written: dict[str, np.ndarray] = {}
@@ -349,6 +368,11 @@ class SweepStore:
     def metadata(self) -> dict[str, Any]:
         """The store's ``twolink_sweep`` attributes (study description, versions) as a dict."""
         return dict(self._group.attrs.asdict()[ATTR])
+
+
+def _cannot_write(path: Path, err: OSError, what: str = "the store") -> StoreError:
+    """A :class:`StoreError` naming the store, what was being written and the cause."""
+    return StoreError(f"{path}: cannot write {what} ({os_cause(err)})", path=str(path))
 
 
 def _initialise(path: Path, study: Study) -> None:
