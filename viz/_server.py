@@ -88,6 +88,7 @@ def _bridge_class() -> type[Any]:
     """meshcat's ZMQWebSocketBridge, listening on :data:`HOST` only, serving loopback
     ``Host`` names only, and answering ``browsers``."""
     import tornado.httpserver
+    from meshcat.servers.tree import walk
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class LocalBridge(ZMQWebSocketBridge):  # an Any to mypy: meshcat has no type information
@@ -104,13 +105,55 @@ def _bridge_class() -> type[Any]:
             app.listen = listen
             return app
 
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.websocket_pool = _Pool()
+
         def handle_zmq(self, frames: list[bytes]) -> None:
             if frames and frames[0] == b"browsers":
                 self.zmq_socket.send(str(len(self.websocket_pool)).encode())
                 return
             super().handle_zmq(frames)
 
+        # meshcat writes to every browser with write_message, which raises for a browser
+        # whose connection is already gone (a tab that handshook and reset the TCP
+        # connection): raised inside handle_zmq, that left the ZMQ request unanswered and
+        # the viewer ended ("did not answer").  A browser that is gone is dropped instead.
+        def forward_to_websockets(self, frames: list[bytes]) -> None:
+            _cmd, _path, data = frames
+            for websocket in list(self.websocket_pool):
+                _write(self.websocket_pool, websocket, data)
+
+        def send_scene(self, websocket: Any) -> None:
+            for node in walk(self.tree):
+                for data in (node.object, *node.properties, node.transform, node.animation):
+                    if data is not None and not _write(self.websocket_pool, websocket, data):
+                        return
+
     return LocalBridge
+
+
+class _Pool(set):
+    """meshcat's set of connected browsers, from which a browser may already have been
+    dropped (:func:`_write`) when its handler's ``on_close`` removes it."""
+
+    def remove(self, item: Any) -> None:
+        self.discard(item)
+
+
+def _write(pool: set, websocket: Any, data: bytes) -> bool:
+    """Send ``data`` to one browser; a browser whose connection is gone is dropped from
+    ``pool`` and closed (returns False), never an error for the others."""
+    import tornado.iostream
+    import tornado.websocket
+
+    try:
+        websocket.write_message(data, binary=True)
+    except (tornado.websocket.WebSocketClosedError, tornado.iostream.StreamClosedError):
+        pool.discard(websocket)
+        websocket.close()
+        return False
+    return True
 
 
 def _exit_at_eof() -> None:
