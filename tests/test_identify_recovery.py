@@ -70,10 +70,10 @@ def test_a_driven_ur5_on_an_excitation_motion_is_recovered_exactly_with_friction
     arm = load_arm("erd:ur5", springs=springs, damping=[0.5, 0.4, 0.3, 0.1, 0.1, 0.05])
     friction = np.array([1.0, 2.0, 1.5, 0.3, 0.2, 0.1])
     motion = excitation_motion(load_arm("erd:ur5"), 4.0, friction=True, trials=1, iterations=30, samples=201)
+    model = load_arm("erd:ur5")  # (warns that the UR5's joint limits are not enforced)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a well-excited motion: no excitation warning
-        result = identify(load_arm("erd:ur5"), motion.recording(arm, coulomb=friction), friction=True,
-                          derivatives="recorded")
+        result = identify(model, motion.recording(arm, coulomb=friction), friction=True, derivatives="recorded")
     assert all(e.status == "identified" for e in result.estimates)
     np.testing.assert_allclose([e.value for e in result.estimates], result.values_for(arm, coulomb=friction),
                                rtol=1e-8, atol=1e-8)

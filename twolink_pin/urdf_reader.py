@@ -49,7 +49,8 @@ class JointInfo:
         parent: Parent link.
         child: Child link.
         axis: Unit axis in the joint frame.
-        lower: Lower position limit [rad] (``-inf`` when unbounded). Not enforced.
+        lower: Lower position limit [rad] (``-inf`` when unbounded). Not enforced (a
+            URDFWarning says so at load).
         upper: Upper position limit [rad] (``+inf`` when unbounded). Not enforced.
         damping: Viscous damping from ``<dynamics damping>`` [N m s/rad].
         friction: Coulomb friction from ``<dynamics friction>`` [N m] (not simulated).
@@ -626,6 +627,22 @@ def _warn_friction(source: str, joints: list[JointInfo]) -> None:
                   "simulation cannot honour; it is ignored (damping is kept)")
 
 
+_LIMITS_NAMED = 4  #: revolute joints named in the limits warning; the rest are counted
+
+
+def _warn_limits(source: str, joints: list[JointInfo]) -> None:
+    """Warn (:class:`URDFWarning`), once per URDF, that the position limits of its
+    revolute joints are not enforced: a simulation lets a joint turn past them (they are
+    kept in :class:`JointInfo` and the model, and ``twolink info`` shows the type)."""
+    limited = [j for j in joints if j.type == "revolute"]
+    if not limited:
+        return
+    named = ", ".join(f"'{j.name}' [{j.lower:g}, {j.upper:g}] rad" for j in limited[:_LIMITS_NAMED])
+    more = f" and {len(limited) - _LIMITS_NAMED} more" if len(limited) > _LIMITS_NAMED else ""
+    _warn(f"{source}: the position limits of revolute joint{'s' if len(limited) > 1 else ''} {named}{more} are "
+          "not enforced: a simulation lets the joints turn past them")
+
+
 def _warn_mimic(source: str, root: ET.Element, joints: list[JointInfo]) -> None:
     """Warn (:class:`URDFWarning`) for each moving joint with a ``<mimic>``: the coupling is
     not modelled, so the joint moves on its own (one more degree of freedom than the
@@ -693,8 +710,8 @@ def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS,
         URDFError: the text is unsafe, malformed, or describes what the library refuses.
 
     Warns:
-        URDFWarning: content that is read but not honoured (friction, ``<mimic>``, a mesh
-            outside the package folders).
+        URDFWarning: content that is read but not honoured (friction, revolute limits,
+            ``<mimic>``, a mesh outside the package folders).
     """
     root = _parse(text, source, max_joints)
     links = _links(source, root)
@@ -705,6 +722,7 @@ def read_urdf(text: str, source: str, *, max_joints: int = DEFAULT_MAX_JOINTS,
     tip_link = _tip_link(source, links, children, root_link)
     joints = _with_springs(source, root, joints)
     _warn_friction(source, joints)
+    _warn_limits(source, joints)
     _warn_mimic(source, root, joints)
     mesh_files = tuple(m.get("filename", "") for link in links.values() for m in link.iter("mesh"))
     for message in resolve_meshes(root, package_dirs):

@@ -8,10 +8,10 @@ import warnings
 from pathlib import Path
 
 from .._atomic import atomic_write, check_writable
-from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError
+from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError, URDFWarning
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
-from ..loading import load_arm
+from ..loading import DEFAULT_GRAVITY, load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
 
 
@@ -106,6 +106,10 @@ def run(args: argparse.Namespace) -> int:
             print(check.describe())
         atomic_write(out, lambda fh: fh.write(result.urdf(inertia=with_inertia)), binary=False)
         print(f"\nsaved {out} (springs as <gazebo> springStiffness/springReference, damping in <dynamics>)")
+        if arm.gravity != DEFAULT_GRAVITY:  # a URDF carries no gravity: loading it gives the default
+            warnings.warn(f"{out} carries no gravity: it loads with {DEFAULT_GRAVITY:g} m/s^2, not the "
+                          f"{arm.gravity:g} m/s^2 it was identified under; load it with --gravity {arm.gravity:g} "
+                          f"(load_arm(..., gravity={arm.gravity:g}))", URDFWarning, stacklevel=1)
     for w in caught:
         print(f"warning: {w.message}")
     return 0

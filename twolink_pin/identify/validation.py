@@ -67,6 +67,10 @@ class Validation:
         if self.lyapunov_exponent is not None and self.lyapunov_exponent <= 0.0:
             lines.append(f"  Lyapunov exponent {self.lyapunov_exponent:.3g} 1/s <= 0: the motion is not chaotic over "
                          "the part, and errors do not grow exponentially (no Lyapunov bound)")
+        elif self.lyapunov_exponent is not None and self.initial_error >= self.tolerance:
+            lines.append(f"  Lyapunov exponent {self.lyapunov_exponent:.3g} 1/s, but the initial error "
+                         f"{self.initial_error:.2g} rad is already above the tolerance {self.tolerance:g} rad: "
+                         "no prediction horizon to bound (t_h = 0)")
         elif self.lyapunov_exponent is not None and self.lyapunov_horizon is not None:
             lines.append(f"  Lyapunov bound: lambda = {self.lyapunov_exponent:.3g} 1/s from an initial error of "
                          f"{self.initial_error:.2g} rad gives t_h = ln({self.tolerance:g} / "

@@ -102,8 +102,12 @@ def variational_rhs(arm: Arm) -> Callable[[float, np.ndarray], np.ndarray]:
 
 
 def horizon(lam: float, initial_error: float, tolerated: float = HORIZON_ERROR) -> float:
-    """Time [s] for an error ``initial_error`` to grow to ``tolerated`` at rate ``lam`` [1/s]."""
-    return math.log(tolerated / initial_error) / lam if lam > 0 else math.inf
+    """Time [s] for an error ``initial_error`` to grow to ``tolerated`` at rate ``lam`` [1/s]:
+    ``inf`` when ``lam <= 0`` (errors do not grow), 0 when ``initial_error`` is already
+    ``tolerated`` or more (never negative)."""
+    if lam <= 0:
+        return math.inf
+    return max(math.log(tolerated / initial_error) / lam, 0.0)
 
 
 def tolerance_sweep(arm: Arm) -> list[dict[str, float]]:
