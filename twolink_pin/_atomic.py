@@ -117,8 +117,9 @@ def check_writable(path: str | os.PathLike) -> Path:
             read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
         except OSError:
             read_only = False
-        why = "the folder is on a read-only file system" if read_only else "no permission to write in the folder"
-        raise OutputPathError(f"{path}: cannot be written ({why} {folder})", path=str(path))
+        code = errno.EROFS if read_only else errno.EACCES
+        raise OutputPathError(f"{path}: cannot be written ({os_cause(OSError(code, os.strerror(code)))}: "
+                              f"folder {folder})", path=str(path))
     return path
 
 

@@ -9,8 +9,12 @@ expectation:
 * :class:`Refused` -- raise the named library error, its message naming each of ``names``;
 * :class:`Warned` -- return, having warned with the named library warning naming ``names``;
 * :class:`Accepted` -- return a value that ``check`` accepts (the input is read right);
-* for a :class:`CliCall`: exit non-zero (or zero with ``ok=True``), print exactly one line
-  on stderr naming ``names``, and no traceback.
+* for a :class:`CliCall`: exit non-zero (or zero with ``ok=True``, then saying ``says``),
+  print exactly one line on stderr naming ``names``, and no traceback; or, with
+  ``status``, exit with exactly that status and nothing on stderr; or, with ``signal``,
+  end with 128 + that signal once the signal is sent, its last line naming ``names``.
+  ``stdout`` and ``env`` set the process's standard output (a full device, a pipe whose
+  reader is gone, a closed descriptor) and environment (a locale, a HOME).
 
 The runner tries each case in a child forked from a clean server process (so a
 segfault, a hang or a memory blow-up of one case is seen, not suffered), with a memory
@@ -63,6 +67,14 @@ CLASSES: dict[int, str] = {
     19: "sweep CLI: options checked late, bad points, huge grids",
     20: "other CLI: overflow, huge pose sets, output folders",
     21: "interop: undeclared world link",
+    # issue 24: the machine around the program
+    30: "full disk (a real tmpfs filled up)",
+    31: "read-only file system, install, HOME",
+    32: "non-UTF-8 locale",
+    33: "concurrency, signals",
+    34: "live server: browsers that vanish",
+    35: "stdout closed, full or piped",
+    36: "told, not silently ignored (limits, horizon, gravity)",
 }
 
 OUTCOMES = ("clear", "unclear", "traceback", "hang", "crash", "silent", "leftover")
@@ -114,6 +126,12 @@ class CliCall:
     names: tuple[str, ...] = ()
     ok: bool = False
     stdin: str = ""
+    env: tuple[tuple[str, str], ...] = ()  #: variables set (an empty value removes one)
+    stdout: str = "pipe"  #: "pipe", "full" (/dev/full), "reader-gone" (a pipe closed), "closed" (fd 1)
+    status: int | None = None  #: exactly this exit status and nothing on stderr (a quiet exit)
+    says: tuple[str, ...] = ()  #: with ok: strings stdout or stderr must contain (what it must tell)
+    signal: tuple[str, int] | None = None  #: (text on stderr to wait for, signal): exit 128 + signal
+    check: Callable[[Path], str | None] | None = None  #: after a clear run: what is wrong with the files
 
 
 @dataclass(frozen=True)
@@ -203,32 +221,92 @@ def _try_action(action: Callable[[], Any], expect: Expectation) -> tuple[str, st
 _ONE_LINE = re.compile(r"\S")
 
 
+def _popen_stdout(mode: str) -> tuple[Any, Callable[[], None] | None]:
+    """The ``stdout`` of a child for :attr:`CliCall.stdout`, and what to run in the child
+    before it starts (closing descriptor 1)."""
+    if mode == "full":
+        return open("/dev/full", "w"), None  # noqa: SIM115 -- closed by _try_cli
+    if mode == "reader-gone":
+        read, write = os.pipe()
+        os.close(read)  # every write gets EPIPE: the reader (| head -c1) has gone
+        return write, None
+    if mode == "closed":
+        return None, lambda: os.close(1)
+    return subprocess.PIPE, None
+
+
 def _try_cli(call: CliCall, folder: Path, ceiling: float) -> tuple[str, str]:
     """Run a command line as a process; classify its exit, stderr and time."""
     env = dict(os.environ, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
+    for key, value in call.env:
+        if value:
+            env[key] = value
+        else:
+            env.pop(key, None)
+    stdout, before_exec = _popen_stdout(call.stdout)
+    proc = subprocess.Popen([sys.executable, "-m", "twolink_pin.cli", *call.argv], cwd=folder, env=env,
+                            stdin=subprocess.PIPE, stdout=stdout, stderr=subprocess.PIPE, text=True,
+                            errors="replace", preexec_fn=before_exec)
+    if stdout not in (subprocess.PIPE, None):
+        os.close(stdout) if isinstance(stdout, int) else stdout.close()
+    seen = ""
     try:
-        done = subprocess.run([sys.executable, "-m", "twolink_pin.cli", *call.argv], cwd=folder, env=env,
-                              input=call.stdin, capture_output=True, text=True, timeout=ceiling,
-                              errors="replace")
+        if call.signal is not None:
+            marker, signum = call.signal
+            deadline = time.monotonic() + ceiling
+            assert proc.stderr is not None
+            while marker not in seen and time.monotonic() < deadline:
+                line = proc.stderr.readline()
+                if not line:
+                    break
+                seen += line
+            proc.send_signal(signum)
+        out, err = proc.communicate(input=call.stdin or None, timeout=ceiling)
     except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
         return "hang", f"still running after {ceiling:g} s"
-    lines = [line for line in done.stderr.splitlines() if _ONE_LINE.search(line)]
-    if done.returncode < 0:
-        return "crash", f"killed by signal {-done.returncode}; stderr {done.stderr[-300:]!r}"
-    if "Traceback (most recent call last)" in done.stderr:
-        return "traceback", done.stderr.strip().splitlines()[-1]
+    err = seen + err
+    out = out or ""
+    lines = [line for line in err.splitlines() if _ONE_LINE.search(line)]
+    if proc.returncode < 0:
+        return "crash", f"killed by signal {-proc.returncode}; stderr {err[-300:]!r}"
+    if "Traceback (most recent call last)" in err or "Exception ignored" in err:
+        return "traceback", err.strip().splitlines()[-1]
+    if call.signal is not None:
+        expected = 128 + call.signal[1]
+        if proc.returncode != expected or not lines or _names_missing(lines[-1], call.names):
+            return "unclear", f"exit {proc.returncode} (expected {expected}); stderr ends {err.strip()[-300:]!r}"
+        return "clear", lines[-1]
+    if call.status is not None:
+        if proc.returncode != call.status or lines:
+            return "unclear", f"exit {proc.returncode} (expected a quiet {call.status}): {err.strip()[:300]!r}"
+        return "clear", f"exit {call.status}, quiet"
     if call.ok:
-        if done.returncode != 0:
-            return "unclear", f"exit {done.returncode} (expected success): {done.stderr.strip()[:300]}"
-        return "clear", "succeeded"
-    if done.returncode == 0:
-        return "silent", f"exit 0; stdout {done.stdout.strip()[-200:]!r}"
+        if proc.returncode != 0:
+            return "unclear", f"exit {proc.returncode} (expected success): {err.strip()[:300]}"
+        missing = _names_missing(out + err, call.says)
+        if missing:
+            return "silent", f"succeeded without saying {missing}: {(out + err).strip()[-300:]!r}"
+        return "clear", "succeeded" + (f", saying {list(call.says)}" if call.says else "")
+    if proc.returncode == 0:
+        return "silent", f"exit 0; stdout {out.strip()[-200:]!r}"
     if len(lines) != 1:
-        return "unclear", f"{len(lines)} lines on stderr: {done.stderr.strip()[:400]!r}"
+        return "unclear", f"{len(lines)} lines on stderr: {err.strip()[:400]!r}"
     missing = _names_missing(lines[0], call.names)
     if missing:
         return "unclear", f"stderr does not name {missing}: {lines[0]}"
     return "clear", lines[0]
+
+
+_AT_END: list[Callable[[], None]] = []
+
+
+def at_end(undo: Callable[[], None]) -> None:
+    """Run ``undo`` when the case is over (after its leftovers are listed): to unmount
+    the file system a case made, say.  Each case runs in its own child, so the list is
+    that case's."""
+    _AT_END.append(undo)
 
 
 def _files(folder: Path) -> set[str]:
@@ -242,27 +320,40 @@ def _run_here(name: str, out: Any) -> None:
         vm = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize:"))
     limit = vm + MEMORY_CEILING
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    start = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="hostile-") as tmp:
         folder = Path(tmp)
         os.chdir(folder)
         try:
-            action = kase.make(folder)
-        except BaseException as err:  # noqa: BLE001 -- a broken case must be reported, not crash the run
-            out.send(Outcome(name, kase.failure_class, "traceback", f"case set-up failed: {err!r}"))
-            return
-        before = _files(folder)
-        start = time.monotonic()
-        if isinstance(action, CliCall):
-            verdict, detail = _try_cli(action, folder, kase.time_ceiling)
-        else:
-            assert kase.expect is not None, f"case {name} returns a thunk but has no expectation"
-            verdict, detail = _try_action(action, kase.expect)
-        seconds = time.monotonic() - start
-        extra = sorted(_files(folder) - before - set(kase.produces))
-        if extra and verdict == "clear":
-            verdict = "leftover"
-        out.send(Outcome(name, kase.failure_class, verdict, detail, seconds, extra))
+            _classify(kase, folder, out)
+        finally:
+            for undo in reversed(_AT_END):
+                undo()
+
+
+def _classify(kase: Case, folder: Path, out: Any) -> None:
+    """Make case ``kase``'s input in ``folder``, try its action, send the Outcome down ``out``."""
+    name = kase.name
+    try:
+        action = kase.make(folder)
+    except BaseException as err:  # noqa: BLE001 -- a broken case must be reported, not crash the run
+        out.send(Outcome(name, kase.failure_class, "traceback", f"case set-up failed: {err!r}"))
+        return
+    before = _files(folder)
+    start = time.monotonic()
+    if isinstance(action, CliCall):
+        verdict, detail = _try_cli(action, folder, kase.time_ceiling)
+    else:
+        assert kase.expect is not None, f"case {name} returns a thunk but has no expectation"
+        verdict, detail = _try_action(action, kase.expect)
+    seconds = time.monotonic() - start
+    extra = sorted(_files(folder) - before - set(kase.produces))
+    if extra and verdict == "clear":
+        verdict = "leftover"
+    if verdict == "clear" and isinstance(action, CliCall) and action.check is not None:
+        problem = action.check(folder)
+        if problem:
+            verdict, detail = "silent", f"{detail}; but {problem}"
+    out.send(Outcome(name, kase.failure_class, verdict, detail, seconds, extra))
 
 
 def _child(name: str, module: str, out: Any) -> None:

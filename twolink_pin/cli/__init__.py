@@ -5,10 +5,11 @@ Each subcommand lives in its own module of this package and exposes
 function ``(args) -> int``) as a default.  Modules are discovered, so adding a
 subcommand touches no other file.  Errors of the library (:class:`TwoLinkError`) and
 bad arguments end the program with one line on stderr and a non-zero status; no
-traceback reaches the user.  Ctrl-C ends it with status 130 (``interrupted``), SIGTERM
-with 143 (``terminated``), SIGHUP with 129, each after unwinding (temporaries removed,
-servers stopped).  A stdout that cannot be written, any name in any locale: see
-:mod:`._streams`.
+traceback reaches the user.  A command's output files are written together when it
+ends, or none of them (:func:`~twolink_pin._atomic.all_or_none`).  Ctrl-C ends it with
+status 130 (``interrupted``), SIGTERM with 143 (``terminated``), SIGHUP with 129, each
+after unwinding (temporaries removed, servers stopped).  A stdout that cannot be
+written, and any name in any locale: see :mod:`._streams`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from .._atomic import os_cause
+from .._atomic import all_or_none, os_cause
 from ..errors import StandardOutputFailed, TwoLinkError
 from ._streams import EXIT_PIPE, say, standard_streams
 
@@ -76,7 +77,8 @@ def _run(argv: Sequence[str] | None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        status = int(args.handler(args) or 0)
+        with all_or_none():  # the command's files are written together at its end, or none of them
+            status = int(args.handler(args) or 0)
         sys.stdout.flush()  # a full or closed stdout is told here, not at exit
         return status
     except TwoLinkError as err:

@@ -145,6 +145,9 @@ def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
 
 
 def load(args: argparse.Namespace) -> Arm:
+    """The arm of SOURCE and the overrides, once every output asked for (``--json``,
+    ``--plot``, ``--html``) is known to be writable (before any work)."""
+    check_output_folders(*(getattr(args, name, None) for name in ("json", "plot", "html")))
     return load_arm(resolve_source(args.source), **arm_overrides(args))
 
 

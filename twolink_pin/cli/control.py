@@ -8,20 +8,8 @@ import math
 
 import numpy as np
 
-from .._atomic import all_or_none
 from ..errors import StateError
-from ._analysis import (
-    add_common,
-    arm_header,
-    check_output_folders,
-    fmt_vec,
-    load,
-    number,
-    parse_motion,
-    report_warnings,
-    vector,
-    write_json,
-)
+from ._analysis import add_common, arm_header, fmt_vec, load, number, parse_motion, report_warnings, vector, write_json
 from ._common import run_output
 
 CONTROLLERS = ("pd", "computed-torque", "lqr")
@@ -78,7 +66,6 @@ def run(args: argparse.Namespace) -> int:
     from ..control.gains import torque_limits
 
     out = run_output(args.out)
-    check_output_folders(args.json)
     arm = load(args)
     nv = arm.nv
     upright = np.zeros(nv)
@@ -124,15 +111,12 @@ def run(args: argparse.Namespace) -> int:
     print("\n".join(lines))
     meta = dataclasses.replace(trajectory.metadata, extra={**trajectory.metadata.extra,
                                                            "controller": controller.describe()})
-    with all_or_none():  # a full disk on the JSON leaves the run unwritten too
-        dataclasses.replace(trajectory, metadata=meta).save(out)
-        if args.json:
-            data = {"source": arm.source, "report": report.to_dict(), "success": trajectory.success}
-            if region is not None:
-                data["region_of_attraction"] = {"radii": region.radii, "caught": region.caught,
-                                                "radius": region.radius}
-            write_json(args.json, data)
+    dataclasses.replace(trajectory, metadata=meta).save(out)
     print(f"saved {out} (replay it with: twolink view {out})")
     if args.json:
+        data = {"source": arm.source, "report": report.to_dict(), "success": trajectory.success}
+        if region is not None:
+            data["region_of_attraction"] = {"radii": region.radii, "caught": region.caught, "radius": region.radius}
+        write_json(args.json, data)
         print(f"wrote {args.json}")
     return 0 if trajectory.success else 1

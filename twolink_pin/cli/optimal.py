@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from .._atomic import all_or_none
-from ._analysis import add_common, arm_header, check_output_folders, load, report_warnings, vector, write_json
+from ._analysis import add_common, arm_header, load, report_warnings, vector, write_json
 from ._common import run_output
 
 
@@ -48,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
     from ..control.optimal import compare_springs, comparison_figure, parse_task, replay, require_crocoddyl
 
     out = run_output(args.out)
-    check_output_folders(args.plot, args.json)
     require_crocoddyl()
     arm = load(args)
     task = parse_task(args.task, arm.nv)
@@ -77,14 +75,12 @@ def run(args: argparse.Namespace) -> int:
     sprung = arm.replace(springs=list(best.springs))
     trajectory = replay(sprung, best.result)
     meta = dataclasses.replace(trajectory.metadata, extra={**trajectory.metadata.extra, "optimal": best.to_dict()})
-    with all_or_none():  # a full disk on the last output leaves none of them written
-        dataclasses.replace(trajectory, metadata=meta).save(out)
-        if args.plot:
-            comparison_figure([comparison], args.plot)
-        if args.json:
-            write_json(args.json, {"source": arm.source, **comparison.to_dict()})
+    dataclasses.replace(trajectory, metadata=meta).save(out)
     print(f"saved {out}: the '{best.label}' motion replayed open loop (replay it with: twolink view {out})")
-    for written in (args.plot, args.json):
-        if written:
-            print(f"wrote {written}")
+    if args.plot:
+        comparison_figure([comparison], args.plot)
+        print(f"wrote {args.plot}")
+    if args.json:
+        write_json(args.json, {"source": arm.source, **comparison.to_dict()})
+        print(f"wrote {args.json}")
     return 0 if all(r.result.converged for r in comparison.rows) else 1
