@@ -29,6 +29,7 @@ asserts every case is ``clear``.
 
 from __future__ import annotations
 
+import fnmatch
 import multiprocessing
 import os
 import re
@@ -142,7 +143,7 @@ class Case:
     failure_class: int
     make: Callable[[Path], Any]
     expect: Expectation | None  # None for a CliCall, whose expectation it carries
-    produces: tuple[str, ...] = ()  # file names the action may leave in its folder
+    produces: tuple[str, ...] = ()  # file names (or fnmatch patterns) the action may leave in its folder
     time_ceiling: float = TIME_CEILING
 
 
@@ -346,7 +347,7 @@ def _classify(kase: Case, folder: Path, out: Any) -> None:
         assert kase.expect is not None, f"case {name} returns a thunk but has no expectation"
         verdict, detail = _try_action(action, kase.expect)
     seconds = time.monotonic() - start
-    extra = sorted(_files(folder) - before - set(kase.produces))
+    extra = sorted(f for f in _files(folder) - before if not any(fnmatch.fnmatchcase(f, p) for p in kase.produces))
     if extra and verdict == "clear":
         verdict = "leftover"
     if verdict == "clear" and isinstance(action, CliCall) and action.check is not None:

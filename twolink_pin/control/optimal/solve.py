@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..._signals import held_signals
 from ...analysis.motions import Motion
 from ...analysis.torques import positive_part_integral
 from ...arm import Arm
@@ -186,10 +187,12 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
             raise StateError(f"initial_torques must be finite of shape ({n}, {arm.nv}), got {u0.shape}",
                              name="initial_torques", value=u0.shape)
         us0 = list(u0)
-    xs0 = list(problem.rollout(us0))
-    start = time.perf_counter()
-    converged = bool(solver.solve(xs0, us0, integer(max_iterations, "max_iterations", minimum=1), True))
-    seconds = time.perf_counter() - start
+    iterations = integer(max_iterations, "max_iterations", minimum=1)
+    with held_signals():  # Ctrl-C or SIGTERM raised in Crocoddyl's calls of the Python model would abort
+        xs0 = list(problem.rollout(us0))
+        start = time.perf_counter()
+        converged = bool(solver.solve(xs0, us0, iterations, True))
+        seconds = time.perf_counter() - start
     x, u = np.array(solver.xs), np.array(solver.us)
     accelerations = np.array([arm.forward_dynamics(x[k, : arm.nv], x[k, arm.nv :], u[k]) for k in range(n)])
     return OptimalMotion(task=task, t=np.linspace(0.0, task.duration, n + 1), x=x, u=u,
