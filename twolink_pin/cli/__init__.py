@@ -6,7 +6,8 @@ function ``(args) -> int``) as a default.  Modules are discovered, so adding a
 subcommand touches no other file.  Errors of the library (:class:`TwoLinkError`) and
 bad arguments end the program with one line on stderr and a non-zero status; no
 traceback reaches the user.  A command's output files are written together when it
-ends, or none of them (:func:`~twolink_pin._atomic.all_or_none`).  Ctrl-C ends it with
+ends, or none of them (:func:`~twolink_pin._atomic.all_or_none`): a command whose stdout
+cannot be written leaves none.  Ctrl-C ends it with
 status 130 (``interrupted``), SIGTERM with 143 (``terminated``), SIGHUP with 129, each
 after unwinding (temporaries removed, servers stopped).  A stdout that cannot be
 written, and any name in any locale: see :mod:`._streams`.
@@ -62,7 +63,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             say(f"twolink: error: {closed.strerror} (EBADF); redirect it to a file or /dev/null")
             return EXIT_ERROR
         try:
-            return _run(argv)
+            try:
+                return _run(argv)
+            except SystemExit as exit_:  # argparse's --help, --version and usage errors
+                sys.stdout.flush()  # the help text to a full stdout is told too
+                code = exit_.code
+                return code if isinstance(code, int) else (0 if code is None else EXIT_USAGE)
         except StandardOutputFailed as err:
             if err.errno == errno.EPIPE:  # the reader is gone (| head): quiet, as a tool killed by SIGPIPE
                 return EXIT_PIPE
@@ -79,7 +85,7 @@ def _run(argv: Sequence[str] | None) -> int:
     try:
         with all_or_none():  # the command's files are written together at its end, or none of them
             status = int(args.handler(args) or 0)
-        sys.stdout.flush()  # a full or closed stdout is told here, not at exit
+            sys.stdout.flush()  # a full or closed stdout is told here, not at exit, and undoes the files
         return status
     except TwoLinkError as err:
         say(f"twolink {args.command}: error: {err}")

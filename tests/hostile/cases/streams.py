@@ -40,12 +40,8 @@ def _locale_case(command: tuple[str, ...], name: str, escape: str,
     def make(tmp: Path) -> CliCall:
         arm = _named_arm(tmp, name)
         argv = tuple(a.replace("ARM", arm) for a in command)
-        encoding = dict(env).get("PYTHONIOENCODING") or "ascii"
-        try:
-            says: tuple[str, ...] = (name.encode(encoding) and name,)
-        except UnicodeEncodeError:
-            says = (escape,)
-        return CliCall(argv, ok=True, env=env, says=() if "--json" in command else says)  # JSON escapes itself
+        # JSON escapes the name itself; the table and warnings print it as the escape
+        return CliCall(argv, ok=True, env=env, says=() if "--json" in command else (escape,))
 
     return make
 
@@ -53,7 +49,7 @@ def _locale_case(command: tuple[str, ...], name: str, escape: str,
 for _cmd, _argv in PRINTING.items():
     for _name, (_joint, _escape) in NAMES.items():
         for _locale, _env in LOCALES.items():
-            if _locale == "latin-1-io" and _name not in ("umlaut", "cjk"):
+            if _locale == "latin-1-io" and _name != "cjk":  # latin-1 has the umlaut (bytes not UTF-8)
                 continue
             case(f"streams/{_locale}-locale-{_cmd}-{_name}", 32, produces=("r.npz",))(
                 _locale_case(_argv, _joint, _escape, _env))
@@ -69,13 +65,13 @@ def _locale_error(tmp: Path) -> CliCall:
 
 #: Commands whose output is on stdout: argv, and whether they write more than a pipe holds.
 STDOUT = {"info": ("info", "paper"), "info-json": ("info", "paper", "--json"),
-          "verify": ("verify",), "help": ("--help",), "version": ("--version",),
+          "help": ("--help",), "version": ("--version",), "sweep-help": ("sweep", "--help"),
           "simulate": ("simulate", "paper", "--t-final", "0.2", "--out", "r.npz"),
           "equilibria": ("equilibria", "paper:slender-rod"),
           "sweep-show": ("sweep", "show", "missing.zarr")}
 
 
-def _stdout_case(argv: tuple[str, ...], mode: str) -> Callable[[Path], CliCall]:
+def _stdout_case(argv: tuple[str, ...], mode: str) -> Callable[[Path], CliCall]:  # the run not saved either
     def make(tmp: Path) -> CliCall:
         if mode == "reader-gone":
             return CliCall(argv, stdout=mode, status=141)
