@@ -12,7 +12,7 @@ import pytest
 
 from twolink_pin import Spring, Trajectory, TrajectoryFileError, TwoLinkParameters, load_arm, simulate
 from twolink_pin.errors import OutputPathError
-from twolink_pin.shipped import paper_urdf, shipped_urdf_path
+from twolink_pin.urdf_io.shipped import paper_urdf, shipped_urdf_path
 
 FIELDS = ("t", "q", "v", "a", "tau", "dissipated", "input_work")
 

@@ -14,8 +14,8 @@ import numpy as np
 
 from .._atomic import check_writable
 from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
+from ..model.parameters import Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
-from ..parameters import Spring, TwoLinkParameters, inertia_reading
 
 
 def resolve_source(text: str) -> Any:
@@ -73,7 +73,7 @@ def run_output(text: str) -> Path:
         TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
         OutputPathError: a folder that cannot be written (read-only, no permission).
     """
-    from ..trajectory_io import SUFFIXES
+    from ..simulation.trajectory_io import SUFFIXES
 
     out = Path(text)
     if out.suffix.lower() not in SUFFIXES:

@@ -11,7 +11,7 @@ from .._atomic import atomic_write, check_writable
 from ..errors import ExcitationWarning, IdentificationError, OutputPathError, ParameterError, URDFError, URDFWarning
 from ..identify import Recording, identify
 from ..identify.validation import DEFAULT_TOLERANCE, validate
-from ..loading import DEFAULT_GRAVITY, load_arm
+from ..urdf_io.loading import DEFAULT_GRAVITY, load_arm
 from ._common import _number, add_arm_arguments, arm_overrides, resolve_source
 
 
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         recording = Recording.load(args.log)
         reference = None
         if recording.v is not None:  # a simulated log: its metadata names the arm that made it
-            from ..trajectory import Trajectory
+            from ..simulation.trajectory import Trajectory
 
             reference = Trajectory.load(args.log).arm()
         if args.noise is not None:

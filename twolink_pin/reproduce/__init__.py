@@ -24,7 +24,7 @@ from typing import Any
 
 from .._atomic import all_or_none, check_writable
 from ..errors import OutputPathError
-from ..parameters import InertiaReading
+from ..model.parameters import InertiaReading
 from . import chaos, errata, figures, forensics, future_work, optimal_motions, report, spring_analysis
 from .forensics import verdict as forensics_verdict
 from .runs import Context, Run, Section, SectionResult, free_runs
@@ -153,7 +153,8 @@ def _reproduce(out: Path, sections: list[tuple[str, Section]] | None, progress: 
 def _preamble(ctx: Context, seconds: float) -> str:
     return ("Denizhan, 'Dynamic Modelling of the Spring Attached Two-Link Planar Manipulator', IJCESEN 9(2), 2023, "
             "Section 5, redone with twolink-pin (Pinocchio's ABA; SciPy's integrators; MATLAB's ode45 "
-            "re-implemented step for step). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
+            "re-implemented step for step; the model, its conventions and the paper's errata: `docs/model.md` of "
+            "the twolink-pin repository). " + verdict(ctx.results.get("forensics"), ctx.chosen_reading)
             + f" Made by `twolink reproduce` in {seconds:.1f} s.")
 
 

@@ -1,5 +1,5 @@
-"""The paper's errata (SPEC.md section 3), each with the evidence this code produced:
-the sympy Euler-Lagrange derivation (:mod:`twolink_pin.symbolic`) for the printed
+"""The paper's errata (docs/model.md §3), each with the evidence this code produced:
+the sympy Euler-Lagrange derivation (:mod:`twolink_pin.reference.symbolic`) for the printed
 equations, a simulation of the printed-sign spring for the energy it would inject, and
 the numbers of the table and chaos sections for the inertia and the final angles.
 """
@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from ..parameters import InertiaReading, Spring
-from ..simulation import simulate
-from ..symbolic import errata_evidence
+from ..model.parameters import InertiaReading, Spring
+from ..reference.symbolic import errata_evidence
+from ..simulation.motion import simulate
 from .figures import legend, new_figure, save_figure, time_axis
 from .future_work import ZERO_REST_SPRINGS
 from .paper import final_angles_text
@@ -79,7 +79,9 @@ def section(ctx: Context) -> SectionResult:
 
     table = ctx.results.get("paper_table", {})
     chaos = ctx.results.get("chaos", {})
-    lines = ["## Errata of the paper, with the evidence", ""]
+    lines = ["## Errata of the paper, with the evidence", "",
+             "Numbered as in `docs/model.md` §3 of the twolink-pin repository, which derives the equations "
+             "(§2) and says what each erratum changes.", ""]
     for item in symbolic:
         lines += [f"**{item['erratum']}. Eqs. {item['equations']}: {item['what']}.** "
                   f"Derived by sympy from L = T - V - U; printed minus derived = `{item['difference']}` "

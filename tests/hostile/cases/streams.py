@@ -23,7 +23,7 @@ LOCALES = {"c": (("LC_ALL", "C"), ("PYTHONUTF8", "0"), ("PYTHONIOENCODING", ""))
 
 
 def _named_arm(tmp: Path, name: str) -> str:
-    from twolink_pin.shipped import paper_urdf
+    from twolink_pin.urdf_io.shipped import paper_urdf
 
     (tmp / "arm.urdf").write_text(paper_urdf().replace('"joint1"', f'"{name}"'), encoding="utf-8")
     return "arm.urdf"
