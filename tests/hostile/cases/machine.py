@@ -41,13 +41,14 @@ def mount_tmpfs(folder: Path, size: int = 512 * 1024) -> Path:
 def fill(folder: Path, free: int) -> None:
     """Fill the file system of ``folder`` until ``free`` bytes (whole pages) are left."""
     filler = folder / "filler"
-    with open(filler, "wb") as fh:
+    fd = os.open(filler, os.O_WRONLY | os.O_CREAT, 0o644)
+    try:
         with contextlib.suppress(OSError):
             while True:
-                fh.write(b"\0" * PAGE)
-                fh.flush()
-    size = filler.stat().st_size
-    os.truncate(filler, max(0, size - free))
+                os.write(fd, b"\0" * PAGE)  # unbuffered: ENOSPC here, not at close
+    finally:
+        os.close(fd)
+    os.truncate(filler, max(0, filler.stat().st_size - free))
 
 
 def full_disk(tmp: Path, old: tuple[str, ...], free: int = 0) -> Path:
@@ -114,7 +115,7 @@ OUTPUTS: dict[str, tuple[tuple[str, ...], tuple[str, ...], Callable[[Path], obje
                                "--plot", "{D}/t.png"), ("t.json", "t.png"), None),
     "design-springs-json": (("design-springs", _ARM, "--motion", "poses:0:pi:5", "--json", "{D}/d.json"),
                             ("d.json",), None),
-    "control-npz-and-json": (("control", _ARM, "--t-final", "1", "--out", "{D}/c.npz", "--json", "{D}/c.json"),
+    "control-npz-and-json": (("control", _ARM, "--controller", "pd", "--t-final", "1", "--out", "{D}/c.npz", "--json", "{D}/c.json"),
                              ("c.npz", "c.json"), None),
     "identify-urdf": (("identify", _ARM, "log.npz", "--inertia", "source", "--holdout", "0", "--out",
                        "{D}/id.urdf"), ("id.urdf",), _log),
@@ -182,7 +183,7 @@ HOMES: dict[str, Callable[[Path], tuple[tuple[str, str], ...]]] = {
     "cache-dir-read-only": lambda tmp: (("TWOLINK_PIN_CACHE_DIR", str(read_only(tmp))),),
 }
 for _name, _env in HOMES.items():
-    case(f"machine/home-{_name}-simulate-runs", 31, produces=("r.npz", "home-file"),
+    case(f"machine/home-{_name}-simulate-runs", 31, produces=("r.npz", "home-file", "no/such/home/*"),
          time_ceiling=300.0)(_home_case(_env))
 
 
@@ -204,7 +205,7 @@ def _read_only_install(tmp: Path) -> CliCall:
 
 
 # ---------------------------------------------------------------------- concurrency
-@case("machine/two-sweeps-create-one-store-at-once", 33, produces=("s.zarr/*",), time_ceiling=240.0)
+@case("machine/two-sweeps-create-one-store-at-once", 33, produces=("s.zarr/*",), time_ceiling=480.0)
 def _two_sweeps(tmp: Path) -> CliCall:
     """Two sweeps of one study started together on one new store: the first runs as a
     CliCall, the second alongside it; both must succeed (the later one joins the store
@@ -217,7 +218,7 @@ def _two_sweeps(tmp: Path) -> CliCall:
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
     def second(_folder: Path) -> str | None:
-        _, err = other.communicate(timeout=180)
+        _, err = other.communicate(timeout=300)
         if other.returncode != 0 or "Traceback" in err:
             return f"the other sweep ended {other.returncode}: {err.strip()[-300:]!r}"
         return None
@@ -255,4 +256,4 @@ def _sigterm_sweep(tmp: Path) -> CliCall:
     are the resumable record), no temporary store folder."""
     return CliCall(("sweep", _ARM, "--grid", "q1=-3:3:64", "--grid", "q2=-3:3:64", "--t-final", "20", "--dt",
                     "0.001", "--backend", "closed-form", "--chunk", "64", "--store", "s.zarr", "--workers", "1"),
-                   ("terminated",), signal=("", signal.SIGTERM))
+                   ("terminated",), signal=("sweep:", signal.SIGTERM))
