@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Simulate SOURCE under joint PD with gravity and spring compensation, computed torque along a "
             "reference motion, or LQR about a held pose, with optional per-joint torque limits; print the "
-            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz or .csv) "
+            "tracking error, peak and RMS torque and motor energy per joint, and save the run (.npz, .csv or .mcap) "
             "for 'twolink view'. Defaults: q_ref upright (pi/2, 0) for a two-joint arm (else zeros), start "
             "0.2 rad below it on every joint, 5 s."
         ),
@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--region", default=None, metavar="R1,R2,...",
                         help="also estimate the region of attraction: radii of spheres of starts about the "
                              "reference state (64 starts each, batched RK4)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 

@@ -160,7 +160,7 @@ HORIZONS = {  # (lambda [1/s], initial error [rad], tolerated [rad]) -> expected
 
 def _horizon(args: tuple[float, float, float]) -> Callable[[], Any]:
     def action() -> Any:
-        from twolink_pin.reproduce.chaos import horizon
+        from twolink_pin.analysis.lyapunov import horizon
 
         return horizon(*args)
 
