@@ -123,7 +123,7 @@ OUTPUTS: dict[str, tuple[tuple[str, ...], tuple[str, ...], Callable[[Path], obje
     "sweep-store": (("sweep", _ARM, "--grid", "q1=-3:3:4", "--grid", "q2=-3:3:4", "--t-final", "0.2", "--dt",
                      "0.01", "--backend", "closed-form", "--store", "{D}/s.zarr", "--workers", "1",
                      "--no-progress"), (), None),
-    "reproduce-folder": (("reproduce", "--out", "{D}/rep"), (), None),
+    "reproduce-folder": (("reproduce", "--quiet", "--out", "{D}/rep"), (), None),
 }
 #: What the one line must name on a full disk (besides the disk's folder).
 _FULL_NAMES = ("No space left on device",)
@@ -142,8 +142,10 @@ def _full_case(argv: tuple[str, ...], files: tuple[str, ...], setup: Callable[[P
     return make
 
 
+#: Outputs of a few kB, which fit in 3 free pages: tried on a disk with none free only.
+_SMALL = {"equilibria-json", "design-springs-json", "identify-urdf"}
 for _name, (_argv, _files, _setup) in OUTPUTS.items():
-    for _free in (0, 3 * PAGE):
+    for _free in (0,) if _name in _SMALL else (0, 3 * PAGE):
         # a store made before its chunks failed is the resumable record of a sweep, not a leftover
         case(f"machine/full-disk-{_free // PAGE}-pages-free-{_name}", 30,
              produces=("log.npz", "run.npz", "disk/s.zarr/*"),

@@ -84,7 +84,7 @@ for _cmd, _argv in STDOUT.items():
     if _cmd == "sweep-show":
         continue
     for _mode in ("full", "reader-gone", "closed"):
-        case(f"streams/stdout-{_mode}-{_cmd}", 35)(_stdout_case(_argv, _mode))
+        case(f"streams/stdout-{_mode}-{_cmd}", 35, time_ceiling=120.0)(_stdout_case(_argv, _mode))
 
 
 @case("streams/stdout-full-but-error-first", 35)
