@@ -21,7 +21,7 @@ from twolink_pin.reference import closed_form as cf
 from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 from twolink_pin.simulation.motion import simulate
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 def _fd(x, t):

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from tests.quoted_commands import quoted, run_as_printed, with_marks
 from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, load_arm, simulate
 from twolink_pin.analysis.lyapunov import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.cli import main
@@ -247,7 +248,8 @@ def test_the_setting_found_gives_the_papers_printed_digits_through_the_library(d
     for name, printed in PAPER_PUBLISHED.items():
         assert round(float(ours[name]), 4) == pytest.approx(printed, abs=1e-12), name
     text = (result.out_dir / "report.md").read_text()
-    assert f"The paper's numbers are ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}" in text
+    setting = f"ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}"
+    assert f"**Result: the paper's numbers are {setting}" in text
     assert "cannot be reproduced" not in text
 
 
@@ -281,6 +283,25 @@ def test_the_energy_inconsistency_is_the_runs_drift(doc):
     accurate = simulate(load_arm(p), Q0, (0, 0), 10.0, t_eval=run.t)
     ea = closed_form.energy(p, accurate.q, accurate.v)
     assert abs(ea.kinetic.max() - (ea.total[0] - ea.gravity.min())) < 1e-6
+
+
+def test_the_reports_commands_run_as_printed(result, tmp_path, monkeypatch):
+    """Every command report.md quotes runs as printed (or, marked long, parses and says why)."""
+    commands = with_marks(quoted((result.out_dir / "report.md").read_text(), "report.md"))
+    assert len(commands) >= 7
+    assert any(c.long and c.text.startswith("twolink optimal ") for c in commands) == bool(
+        importlib.util.find_spec("crocoddyl"))
+    assert run_as_printed(tmp_path, commands, monkeypatch) >= 5
+
+
+def test_no_sentence_of_the_report_is_said_twice(result):
+    """The headline and the sections each say their own thing: no sentence of 60
+    characters or more appears twice in report.md's prose (tables aside)."""
+    prose = [line for line in (result.out_dir / "report.md").read_text().splitlines() if not line.startswith("|")]
+    sentences = [s.strip("* ") for line in prose for s in re.split(r"(?<=[.!?])\s+", line)]
+    long_ones = [s for s in sentences if len(s) >= 60]
+    assert len(long_ones) > 50
+    assert sorted({s for s in long_ones if long_ones.count(s) > 1}) == []
 
 
 def test_every_repository_file_the_report_names_exists(result):

@@ -6,7 +6,7 @@
   "use strict";
   var data = JSON.parse(document.getElementById("twolink-data").textContent);
   var P = window.TwolinkPlanar, Plots = window.TwolinkPlots;
-  var viewer = TwolinkScene.open(document.getElementById("scene-pane"), data.commands);  // scene.js
+  var viewer = TwolinkScene.open(document.getElementById("scene-view"), data.commands);  // scene.js, as page.js
   function node(path) { return viewer.scene_tree.find(path.split("/").filter(Boolean)); }
   var RTOL = data.rtol, ATOL = data.atol, STEP = 0.01;  // [s] between samples
 

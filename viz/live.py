@@ -106,7 +106,7 @@ def check_timeout(value: object, name: str = "timeout", *, none_ok: bool = False
     every comparison calls false, and infinity would wait forever unasked."""
     if value is None and none_ok:
         return None
-    return positive(value, name, "s")  # type: ignore[arg-type]
+    return positive(value, name, "s")
 
 
 def check_zmq_url(url: object) -> str:

@@ -8,7 +8,9 @@
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("twolink-data").textContent);
-  var viewer = TwolinkScene.open(document.getElementById("scene-pane"), data.commands);  // scene.js
+  // meshcat puts its controls at the top right of its element's parent: the viewer
+  // draws in #scene-view so that they sit in the scene pane's corner, not over the title.
+  var viewer = TwolinkScene.open(document.getElementById("scene-view"), data.commands);  // scene.js
   var animator = viewer.animator;
   var t0 = data.t0, duration = data.duration;
 

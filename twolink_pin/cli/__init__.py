@@ -26,6 +26,7 @@ from typing import NoReturn
 
 from .._atomic import all_or_none, os_cause
 from ..errors import StandardOutputFailed, TwoLinkError
+from ._common import check_outputs
 from ._streams import EXIT_PIPE, say, standard_streams
 
 EXIT_USAGE = 2
@@ -56,6 +57,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _innermost(parser: argparse.ArgumentParser, args: argparse.Namespace) -> argparse.ArgumentParser:
+    """The parser of the (sub)subcommand ``args`` chose, else ``parser`` itself."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            child = action.choices.get(getattr(args, action.dest, None) or "")
+            if child is not None:
+                return _innermost(child, args)
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twolink`` console script; returns the exit status."""
     with standard_streams() as closed:
@@ -78,11 +89,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # said by the subcommand's parser, so the hint names its --help
+        _innermost(parser, args).error(f"unrecognized arguments: {' '.join(extra)}")
     if getattr(args, "handler", None) is None:
         parser.print_help()
         return EXIT_USAGE
     try:
+        check_outputs(args)
         with all_or_none():  # the command's files are written together at its end, or none of them
             status = int(args.handler(args) or 0)
             sys.stdout.flush()  # a full or closed stdout is told here, not at exit, and undoes the files

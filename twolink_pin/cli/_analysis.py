@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._atomic import check_writable, write_text
+from .._atomic import write_text
 from ..checks import json_compatible
 from ..errors import ParameterError, StateError, TwoLinkWarning
 from ..model.arm import Arm
 from ..numbers import parse_number as number
 from ..urdf_io.loading import load_arm
-from ._common import add_arm_arguments, arm_overrides, resolve_source
+from ._common import add_arm_arguments, add_source, arm_overrides, output_path, resolve_source
 from ._common import parse_vector as vector
 
 if TYPE_CHECKING:  # the analysis package is imported when a subcommand runs
@@ -137,7 +137,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None, *, max_samples
 
 def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
     """SOURCE, the arm overrides, ``--json OUT`` and (optionally) ``--plot OUT.png``."""
-    parser.add_argument("source", metavar="SOURCE", help="a URDF path, 'erd:NAME', or 'paper[:READING]'")
+    add_source(parser)
     add_arm_arguments(parser)
     parser.add_argument("--json", metavar="OUT.json", default=None, help="also write the results as JSON")
     if plot:
@@ -152,16 +152,11 @@ def load(args: argparse.Namespace) -> Arm:
 
 
 def check_output_folders(*paths: str | os.PathLike | None) -> None:
-    """Refuse, before any work, an output (``--json``, ``--plot``) that cannot be written
-    (:func:`~twolink_pin._atomic.check_writable`: a missing or read-only folder, a name no
-    file can have); ``None`` (not asked for) is skipped.
-
-    Raises:
-        OutputPathError: naming the path.
-    """
+    """Refuse, before any work, an output (``--json``, ``--plot``) whose folder does not
+    exist or whose name no file can have (:func:`~._common.output_path`); ``None`` (not asked for) is skipped."""
     for given in paths:
         if given is not None:
-            check_writable(given)
+            output_path(given, "output")
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:
@@ -178,7 +173,8 @@ def write_json(path: str | os.PathLike, data: dict) -> Path:
 def arm_header(arm: Arm) -> list[str]:
     k = ", ".join(f"{x:g}" for x in arm.stiffness)
     q0 = ", ".join(f"{x:.4g}" for x in arm.rest_angles)
-    return [f"source   {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+    return [f"arm      {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+            f"inertia  {arm.inertials()}",
             f"springs  k = ({k}) N m/rad, rest angles q0 = ({q0}) rad; gravity {arm.gravity:g} m/s^2"]
 
 

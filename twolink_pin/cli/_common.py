@@ -4,25 +4,41 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._atomic import check_writable
-from ..errors import ParameterError, StateError, StopRequested, TrajectoryFileError
-from ..model.parameters import Spring, TwoLinkParameters, inertia_reading
+from .._atomic import check_output_name, check_writable
+from ..errors import OutputPathError, ParameterError, StateError, StopRequested
+from ..model.parameters import INERTIA_READINGS, PAPER_READING, Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
+
+#: What a SOURCE is, in every subcommand's ``--help``.
+SOURCE_HELP = (
+    "the arm: a URDF path, 'erd:NAME' (a robot of example-robot-data), 'paper' (the paper's Section 5 arm "
+    f"as its results were computed: the {PAPER_READING} reading, I = m l^2/12) or 'paper:READING' "
+    f"({', '.join(INERTIA_READINGS)}; 'paper:printed' is the text's I = 1 kg m^2)")
+
+
+def add_source(parser: argparse.ArgumentParser, flag: str | None = None, what: str = "") -> None:
+    """The SOURCE argument: positional, or the option ``flag`` (default none) doing ``what``."""
+    if flag:
+        parser.add_argument(flag, metavar="SOURCE", default=None, help=f"{what}: {SOURCE_HELP}")
+    else:
+        parser.add_argument("source", metavar="SOURCE", help=SOURCE_HELP)
 
 
 def resolve_source(text: str) -> Any:
-    """A CLI SOURCE: ``paper`` / ``paper:READING`` give :class:`TwoLinkParameters`;
-    anything else (a path, ``erd:NAME``) is passed to :func:`load_arm` as it is."""
+    """A CLI SOURCE: ``paper`` (the :data:`PAPER_READING`) / ``paper:READING`` give
+    :class:`TwoLinkParameters`; anything else (a path, ``erd:NAME``) is passed to
+    :func:`load_arm` as it is."""
     if text == "paper" or text.startswith("paper:"):
-        reading = text.partition(":")[2] or "printed"
+        reading = text.partition(":")[2] or PAPER_READING
         return TwoLinkParameters.paper(inertia_reading(reading))
     return text
 
@@ -66,27 +82,54 @@ def parse_vector(text: str, what: str, nv: int | None = None) -> np.ndarray:
     return values
 
 
-def run_output(text: str) -> Path:
-    """``--out FILE`` of a command that saves a run: a ``.npz``, ``.csv`` or ``.mcap`` (ROS 2
-    bag) name in a folder that exists.
+def output_path(given: str | os.PathLike, option: str, suffixes: Sequence[str] = ()) -> Path:
+    """An output path the command will write, checked before any work: a name a file
+    can have, one of ``suffixes`` (any when empty; compared lower-case), in a folder
+    that exists (a mistyped folder is not created).  The one check of every output path.
 
     Raises:
-        TrajectoryFileError: another suffix, or a missing folder (checked before any work is done).
-        OutputPathError: a folder that cannot be written (read-only, no permission).
+        OutputPathError: naming the option, the path and what is wrong.
+    """
+    path = check_output_name(given)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise OutputPathError(f"{option} {path}: expected a {' or '.join(suffixes)} file name", path=str(path))
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputPathError(f"{option} {path}: folder {folder} does not exist", path=str(path))
+    return check_writable(path)  # a read-only folder, no permission
+
+
+def plot_suffixes() -> tuple[str, ...]:
+    """The file suffixes matplotlib can save a figure as (``.png``, ``.pdf``, ``.svg``, ...)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    return tuple(f".{kind}" for kind in FigureCanvasAgg.get_supported_filetypes())
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check the ``--json`` and ``--plot`` outputs a parsed command line asks for with
+    :func:`output_path` (``--plot`` in a format matplotlib writes), before its handler runs."""
+    if getattr(args, "json", None):
+        output_path(args.json, "--json")
+    if getattr(args, "plot", None):
+        output_path(args.plot, "--plot", plot_suffixes())
+
+
+def run_output(text: str) -> Path:
+    """``--out FILE`` of a command that saves a run: a ``.npz``, ``.csv`` or ``.mcap`` (ROS 2
+    bag) name (:func:`output_path`).
+
+    Raises:
+        OutputPathError: another suffix, or a missing folder (checked before any work is done).
         DependencyError: ``.mcap`` without the rosbags package.
     """
     from ..simulation import rosbag_io
     from ..simulation.trajectory_io import SUFFIXES
 
-    out = Path(text)
-    suffix = out.suffix.lower()
-    if suffix not in (*SUFFIXES, rosbag_io.SUFFIX):
-        raise TrajectoryFileError(f"--out {out}: expected a .npz, .csv or .mcap file name", path=str(out))
-    if suffix == rosbag_io.SUFFIX:
+    out = output_path(text, "--out", (*SUFFIXES, rosbag_io.SUFFIX))
+    if out.suffix.lower() == rosbag_io.SUFFIX:
         rosbag_io.rosbags()
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
-    return check_writable(out)
+    return out
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser) -> None:

@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 
 from ..checks import json_compatible
+from ..errors import ParameterError
 from ._analysis import add_common, arm_header, load, report_warnings, vector, write_json
 from ._common import parse_vector, run_output
 
@@ -41,6 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--codesign", action="store_true", help="also co-design springs and motion")
     parser.add_argument("--knots", type=int, default=None, metavar="N", help="RK4 steps (default 50 per second)")
     parser.add_argument("--max-iterations", type=int, default=200, metavar="N", help="FDDP iterations (default 200)")
+    parser.add_argument("--max-knot-iterations", type=int, default=None, metavar="N",
+                        help="refuse a solve of more knots x (iterations + 30 for the replay) than N, checked with "
+                             "its memory before any solve (default 200000)")
     parser.add_argument("--torque-limit", default=None, metavar="TAU[,TAU...]",
                         help="per-joint torque limit [N m] (BoxFDDP)")
     parser.add_argument("--goal-tolerance", default=None, metavar="RAD[,RAD_PER_S]",
@@ -57,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from ..control.optimal import compare_springs, comparison_figure, parse_task, require_crocoddyl
+    from ..control.optimal.solve import MAX_KNOT_ITERATIONS
+    from ..control.optimal.study import SPRING_NAMES
     from ..reproduce.shipped import PAPER_SPRINGS
 
     out = run_output(args.out)
@@ -64,11 +70,15 @@ def run(args: argparse.Namespace) -> int:
     arm = load(args)
     task = parse_task(args.task, arm.nv)
     choices = [c.strip() for c in args.springs.split(",") if c.strip()]
+    if not choices:
+        raise ParameterError(f"--springs {args.springs!r}: expected one or more of {', '.join(SPRING_NAMES)}",
+                             name="--springs", value=args.springs)
     limit = None if args.torque_limit is None else vector(args.torque_limit, "--torque-limit", arm.nv)
     tolerance = None if args.goal_tolerance is None else parse_vector(args.goal_tolerance, "--goal-tolerance")
     comparison = compare_springs(arm, task, choices=choices, named={"paper": PAPER_SPRINGS},
                                  codesign=args.codesign, torque_limit=limit,
                                  knots=args.knots, max_iterations=args.max_iterations, goal_tolerance=tolerance,
+                                 max_knot_iterations=args.max_knot_iterations or MAX_KNOT_ITERATIONS,
                                  progress=lambda message: print(message, file=sys.stderr))
     lines = arm_header(arm)
     first = comparison.rows[0].result

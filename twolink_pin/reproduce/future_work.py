@@ -20,13 +20,14 @@ from typing import Any
 import numpy as np
 
 from .figures import comparison_figure, paper_figures
-from .runs import ZERO_REST_SPRINGS, Context, Run, SectionResult, describe_springs
+from .runs import FINE_SAMPLES, PAPER_T_FINAL, ZERO_REST_SPRINGS, Context, Run, SectionResult, describe_springs
 from .shipped import PAPER_SPRINGS
 
 
 def run_summary(run: Run) -> dict[str, Any]:
-    """Ranges, energies and turns of one run."""
-    tr = run.trajectory
+    """Ranges, energies and turns of one run, read from its samples every 0.5 ms (its
+    ``fine`` copy; the 921 samples of the paper's run miss a peak by up to 1 %)."""
+    tr = run.fine if run.fine is not None else run.trajectory
     e = tr.energy
     mech = np.asarray(e.kinetic) + np.asarray(e.gravity)
     return {
@@ -87,7 +88,9 @@ def section(ctx: Context) -> SectionResult:
         lines.append(f"| {s['name']} | {rng(s['q1_range'])} | {rng(s['q2_range'])} | {rng(s['v1_range'])} | "
                      f"{rng(s['v2_range'])} | {s['kinetic_max']:.3f} | {s['E0']:.4f} | {s['energy_drift']:.1e} | "
                      f"{s['T_plus_V_spread_J']:.3f} | {s['turns'][0]:.2f}, {s['turns'][1]:.2f} |")
-    lines += ["", "The paper expected that 'the total energy of the spring-attached two-link manipulator will not "
+    lines += ["", f"Ranges and max T are read from samples every {1000 * PAPER_T_FINAL / (FINE_SAMPLES - 1):g} ms, "
+              "as the accurate values of the tables above (the paper's 921 samples miss a peak by up to 1 %).", "",
+              "The paper expected that 'the total energy of the spring-attached two-link manipulator will not "
               "remain constant'. It does, once the spring energy U is counted (E drift above); only T + V exchanges "
               "energy with the springs (its spread above).", "",
               "Figures: " + "; ".join(f"{name}: " + ", ".join(f"[{n}]({n})" for n in names)

@@ -86,7 +86,8 @@ def section(ctx: Context) -> SectionResult:
         f"Minimum effort (integral of |tau|^2 dt) swing-up from hanging to upright at rest in {SWING_UP_SECONDS:g} s "
         f"on the {reading} arm, springs and dampers in the dynamics (Crocoddyl FDDP, {KNOTS} RK4 knots; "
         f"`twolink optimal paper:{reading} --task swing-up:{SWING_UP_SECONDS:g} --knots {KNOTS} --max-iterations "
-        f"{MAX_ITERATIONS} --out swing_up.npz`; end errors are the largest joint's, angle [rad] / velocity "
+        f"{MAX_ITERATIONS} --out swing_up.npz`<!-- long: minutes, three Crocoddyl solves -->; end errors are the "
+        "largest joint's, angle [rad] / velocity "
         "[rad/s]):", "",
         comparison.table(), "",
         f"Without springs the motors spend {none.result.effort:.4g} N^2 m^2 s "
