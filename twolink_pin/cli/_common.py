@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import check_output_name
+from .._atomic import check_output_name, check_writable
 from ..errors import OutputPathError, ParameterError, StateError, StopRequested
 from ..model.parameters import INERTIA_READINGS, PAPER_READING, Spring, TwoLinkParameters, inertia_reading
 from ..numbers import parse_number
@@ -96,7 +96,7 @@ def output_path(given: str | os.PathLike, option: str, suffixes: Sequence[str] =
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise OutputPathError(f"{option} {path}: folder {folder} does not exist", path=str(path))
-    return path
+    return check_writable(path)  # a read-only folder, no permission
 
 
 def plot_suffixes() -> tuple[str, ...]:

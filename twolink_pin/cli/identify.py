@@ -8,12 +8,12 @@ import warnings
 
 from .._atomic import atomic_write
 from ..checks import integer, nonnegative, positive
-from ..errors import ExcitationWarning, IdentificationError, ParameterError, URDFError
+from ..errors import ExcitationWarning, IdentificationError, ParameterError, URDFError, URDFWarning
 from ..identify import Recording, identify
 from ..identify.recording import MAX_SAMPLES, MIN_SAMPLES
 from ..identify.validation import DEFAULT_TOLERANCE, validate
 from ..simulation.rosbag_io import TOPIC
-from ..urdf_io.loading import load_arm
+from ..urdf_io.loading import DEFAULT_GRAVITY, load_arm
 from ._common import _number, add_arm_arguments, add_source, arm_overrides, output_path, resolve_source
 
 
@@ -130,6 +130,10 @@ def run(args: argparse.Namespace) -> int:
             print(check.describe())
         atomic_write(out, lambda fh: fh.write(result.urdf(inertia=with_inertia)), binary=False)
         print(f"\nsaved {out} (springs as <gazebo> springStiffness/springReference, damping in <dynamics>)")
+        if arm.gravity != DEFAULT_GRAVITY:  # a URDF carries no gravity: loading it gives the default
+            warnings.warn(f"{out} carries no gravity: it loads with {DEFAULT_GRAVITY:g} m/s^2, not the "
+                          f"{arm.gravity:g} m/s^2 it was identified under; load it with --gravity {arm.gravity:g} "
+                          f"(load_arm(..., gravity={arm.gravity:g}))", URDFWarning, stacklevel=1)
     for message in dict.fromkeys(str(w.message) for w in caught):  # each once
         print(f"warning: {message}")
     return 0
