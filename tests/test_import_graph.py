@@ -6,7 +6,7 @@ The layers, lowest first.  A package may import only the packages on its line (a
 
     package      may import
     -----------  ---------------------------------------------------------------------
-    root         -                          (errors, checks, numbers, _atomic, _signals, _figures)
+    root         -                          (errors, checks, numbers, work, _atomic, _signals, _figures)
     resources    -                          (urdf/: the shipped URDF files)
     model        root
     urdf_io      root model resources
@@ -92,9 +92,8 @@ def import_graph() -> dict[str, set[str]]:
 
 
 #: The root modules every layer shares.
-ROOT_MODULES = {"twolink_pin.errors", "twolink_pin.checks", "twolink_pin.numbers", "twolink_pin._atomic",
-                "twolink_pin._signals",
-                "twolink_pin._figures"}
+ROOT_MODULES = {"twolink_pin.errors", "twolink_pin.checks", "twolink_pin.numbers", "twolink_pin.work",
+                "twolink_pin._atomic", "twolink_pin._signals", "twolink_pin._figures"}
 _BELOW_ANALYSIS = {"root", "model", "urdf_io", "reference", "simulation", "api"}
 #: Package -> the packages it may import (the table of the module docstring).
 ALLOWED: dict[str, set[str]] = {
