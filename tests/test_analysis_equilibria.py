@@ -18,11 +18,11 @@ from twolink_pin.analysis import (
 )
 from twolink_pin.model.parameters import Spring
 from twolink_pin.reference import closed_form as cf
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 from .analysis_models import pendulum_urdf
 
-PAPER = TwoLinkParameters.paper()
+PAPER = TwoLinkParameters.paper("printed")
 
 
 def test_two_link_without_springs_finds_exactly_the_closed_form_equilibria():

@@ -1,4 +1,4 @@
-"""Pinocchio's model (through Arm) against the closed form of SPEC.md section 2, for
+"""Pinocchio's model (through Arm) against the closed form of docs/model.md §2, for
 random parameters and states, springs with rest angles and damping included."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
 from twolink_pin.reference import closed_form as cf
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 
 from .conftest import random_parameters, random_springs
 
@@ -106,7 +106,7 @@ def test_forward_dynamics_derivatives_match_finite_differences(rng) -> None:
 
 def test_derivatives_include_the_spring_and_damper() -> None:
     # With gravity off and the arm at rest, da/dq = -M^-1 K and da/dv = -M^-1 D exactly.
-    p = TwoLinkParameters.paper().replace(g=0.0)
+    p = TwoLinkParameters.paper("printed").replace(g=0.0)
     arm = load_arm(p, springs=[Spring(7.0, 0.4), Spring(3.0, -0.2)], damping=[0.5, 1.5])
     q = np.array([0.4, -0.2])
     da_dq, da_dv, minv = arm.forward_dynamics_derivatives(q, np.zeros(2))
@@ -117,7 +117,7 @@ def test_derivatives_include_the_spring_and_damper() -> None:
 
 
 def test_paper_initial_energy_from_the_shipped_urdf() -> None:
-    # SPEC.md section 4: 17.4636 J at q = (pi/3, pi/4), rest, with g = 9.8.
+    # The paper's total energy (docs/model.md §4): 17.4636 J at q = (pi/3, pi/4), rest, with g = 9.8.
     arm = load_arm(shipped_urdf_path("twolink.urdf"), gravity=9.8)
     e = arm.energy([np.pi / 3, np.pi / 4], [0.0, 0.0])
     assert round(e.total, 4) == 17.4636

@@ -13,9 +13,9 @@ import pytest
 
 from twolink_pin import Spring, TwoLinkParameters, load_arm
 from twolink_pin.model import planar
+from twolink_pin.reproduce.shipped import shipped_urdf_path
 from twolink_pin.simulation.compiled.batch import batch_accelerations, batch_energies
 from twolink_pin.simulation.compiled.two_link import derivative, packed_arm
-from twolink_pin.urdf_io.shipped import shipped_urdf_path
 
 SPRINGS = [Spring(40.0, math.pi / 2), Spring(15.0, 0.0)]
 
@@ -118,10 +118,11 @@ def test_a_spatial_arm_takes_pinocchio():
 
 
 def test_the_urdf_arm_is_the_parameter_built_arm(rng):
-    """urdf/twolink_springs.urdf and TwoLinkParameters.paper() with its springs at g 9.81:
-    the same path, the same constants and accelerations equal to 1e-12."""
+    """urdf/twolink_springs.urdf and TwoLinkParameters.paper("printed") (the reading the
+    shipped URDFs hold) with its springs at g 9.81: the same path, the same constants and
+    accelerations equal to 1e-12."""
     from_urdf = load_arm(shipped_urdf_path("twolink_springs.urdf"))
-    from_parameters = load_arm(TwoLinkParameters.paper(), springs=SPRINGS, gravity=9.81)
+    from_parameters = load_arm(TwoLinkParameters.paper("printed"), springs=SPRINGS, gravity=9.81)
     assert from_urdf.fast_path == from_parameters.fast_path == planar.COMPILED
     assert from_urdf.planar == from_parameters.planar
     q = rng.uniform(-math.pi, math.pi, (16, 2))

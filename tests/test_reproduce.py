@@ -13,18 +13,21 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from tests.quoted_commands import quoted, run_as_printed, with_marks
 from twolink_pin import INERTIA_READINGS, Spring, TwoLinkParameters, load_arm, simulate
+from twolink_pin.analysis.lyapunov import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.cli import main
 from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import report as report_section
 from twolink_pin.reproduce import reproduce
-from twolink_pin.reproduce.chaos import horizon, largest_lyapunov_exponent, variational_rhs
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
-from twolink_pin.reproduce.future_work import SPRING_SETS, ZERO_REST_SPRINGS
+from twolink_pin.reproduce.runs import SPRING_SETS, ZERO_REST_SPRINGS
 from twolink_pin.simulation.matlab import ode45
 
+from .test_cited_files import cited_paths, missing_files
+
 Q0 = (math.pi / 3, math.pi / 4)
-#: SPEC.md section 4 (the paper's printed values, the reproduction target).
+#: docs/model.md §4 (the paper's printed values, the reproduction target).
 PAPER_V = {"v1_range": (-10.9336, 10.7907), "v2_range": (-30.5479, 28.8705)}
 
 
@@ -187,7 +190,7 @@ def test_variational_right_hand_side_is_the_arms_dynamics_and_jacobians(rng):
 
 def test_another_section_can_be_plugged_in(tmp_path):
     def extra(ctx):
-        return "## Extra\n", {"runs": [r.name for r in ctx.runs]}, []
+        return "## Extra\n", {"runs": [r.name for r in ctx.all_runs()]}, []
 
     out = reproduce(tmp_path, sections=[("paper_table", report_section.section), ("extra", extra)])
     doc = json.loads((tmp_path / "report.json").read_text())
@@ -223,7 +226,7 @@ def test_spring_analysis_section_matches_the_closed_form(doc):
     np.testing.assert_allclose(found, np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
 
 
-#: The paper's published numbers (SPEC.md section 4), typed here from the paper.
+#: The paper's published numbers (docs/model.md §4), typed here from the paper.
 PAPER_PUBLISHED = {"q1(10 s)": -9.8314, "q2(10 s)": 6.6568, "min q1'": -10.9336, "max q1'": 10.7907,
                    "min q2'": -30.5479, "max q2'": 28.8705, "max T": 36.7360, "min V": -19.1888}
 
@@ -245,7 +248,8 @@ def test_the_setting_found_gives_the_papers_printed_digits_through_the_library(d
     for name, printed in PAPER_PUBLISHED.items():
         assert round(float(ours[name]), 4) == pytest.approx(printed, abs=1e-12), name
     text = (result.out_dir / "report.md").read_text()
-    assert f"The paper's numbers are ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}" in text
+    setting = f"ode45 with RelTol = {found['rtol']:.0e}, AbsTol = {found['atol']:.0e}"
+    assert f"**Result: the paper's numbers are {setting}" in text
     assert "cannot be reproduced" not in text
 
 
@@ -279,3 +283,28 @@ def test_the_energy_inconsistency_is_the_runs_drift(doc):
     accurate = simulate(load_arm(p), Q0, (0, 0), 10.0, t_eval=run.t)
     ea = closed_form.energy(p, accurate.q, accurate.v)
     assert abs(ea.kinetic.max() - (ea.total[0] - ea.gravity.min())) < 1e-6
+
+
+def test_the_reports_commands_run_as_printed(result, tmp_path, monkeypatch):
+    """Every command report.md quotes runs as printed (or, marked long, parses and says why)."""
+    commands = with_marks(quoted((result.out_dir / "report.md").read_text(), "report.md"))
+    assert len(commands) >= 7
+    assert any(c.long and c.text.startswith("twolink optimal ") for c in commands) == bool(
+        importlib.util.find_spec("crocoddyl"))
+    assert run_as_printed(tmp_path, commands, monkeypatch) >= 5
+
+
+def test_no_sentence_of_the_report_is_said_twice(result):
+    """The headline and the sections each say their own thing: no sentence of 60
+    characters or more appears twice in report.md's prose (tables aside)."""
+    prose = [line for line in (result.out_dir / "report.md").read_text().splitlines() if not line.startswith("|")]
+    sentences = [s.strip("* ") for line in prose for s in re.split(r"(?<=[.!?])\s+", line)]
+    long_ones = [s for s in sentences if len(s) >= 60]
+    assert len(long_ones) > 50
+    assert sorted({s for s in long_ones if long_ones.count(s) > 1}) == []
+
+
+def test_every_repository_file_the_report_names_exists(result):
+    text = (result.out_dir / "report.md").read_text()
+    assert ("path", "docs/model.md") in set(cited_paths(text))
+    assert missing_files(text, None) == []  # its links, to the figures beside it, are checked above

@@ -12,13 +12,13 @@ import scipy.integrate
 from tests.conftest import random_parameters, random_springs
 from twolink_pin import SimulationError, Spring, StateError, TwoLinkParameters, load_arm, simulate
 from twolink_pin.reference import closed_form
-from twolink_pin.urdf_io.shipped import PAPER_SPRINGS
+from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 Q0 = (math.pi / 3, math.pi / 4)
 
 
 def closed_form_run(p, q0, v0, t, *, stiffness=None, rest=None, damping=None):
-    """SPEC.md section 2 integrated with solve_ivp, independently of simulate()."""
+    """The equations of docs/model.md §2 integrated with solve_ivp, independently of simulate()."""
 
     def rhs(_t, x):
         a = closed_form.forward_dynamics(p, x[:2], x[2:], stiffness=stiffness, rest_angle=rest, damping=damping)
@@ -64,7 +64,7 @@ def test_small_oscillation_runs_at_the_linearised_frequencies():
     arm = load_arm(p, springs=list(PAPER_SPRINGS))
     q_eq = np.array([math.pi / 2, 0.0])  # G(q_eq) = 0 and the springs are at rest
     k = np.array([s.stiffness for s in PAPER_SPRINGS])
-    # dG/dq written out from SPEC.md section 2, at q_eq.
+    # dG/dq written out from docs/model.md §2, at q_eq.
     a, b = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g, p.m2 * p.lc2 * p.g
     s1, s12 = math.sin(q_eq[0]), math.sin(q_eq.sum())
     dg = np.array([[-a * s1 - b * s12, -b * s12], [-b * s12, -b * s12]])
@@ -121,13 +121,13 @@ def test_sampled_accelerations_and_energies_are_the_arms():
 
 
 def test_samples_are_evenly_spaced_and_include_both_ends():
-    tr = simulate(load_arm(TwoLinkParameters.paper()), Q0, (0, 0), 10.0, samples=921)
+    tr = simulate(load_arm(TwoLinkParameters.paper("printed")), Q0, (0, 0), 10.0, samples=921)
     assert np.array_equal(tr.t, np.linspace(0.0, 10.0, 921))
     assert np.array_equal(tr.q[0], Q0) and tr.message.startswith("The solver successfully")
 
 
 def test_non_finite_torque_stops_the_run_naming_time_and_quantity():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(SimulationError, match=r"t = 0\.5\d* s: tau became non-finite") as info:
         simulate(arm, (0, 0), (0, 0), 2.0, torque=lambda t, q, v: np.array([np.inf if t > 0.5 else 0.0, 0.0]))
     err = info.value
@@ -138,7 +138,7 @@ def test_non_finite_torque_stops_the_run_naming_time_and_quantity():
 
 
 def test_a_solver_that_gives_up_reports_success_false_without_nan():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     # tau1 = 50 v1^3 makes v1 blow up in finite time: RK45 cannot get past it.
     tr = simulate(arm, (0, 0), (1, 0), 2.0, method="RK45", rtol=1e-6, atol=1e-9,
                   torque=lambda t, q, v: np.array([50.0 * v[0] ** 3, 0.0]))
@@ -161,13 +161,13 @@ def test_a_solver_that_gives_up_reports_success_false_without_nan():
     ],
 )
 def test_bad_arguments_raise_state_error(kwargs, match):
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(StateError, match=match):
         simulate(arm, (0, 0), (0, 0), 2.0, **kwargs)
 
 
 def test_bad_initial_state_and_time_raise_state_error():
-    arm = load_arm(TwoLinkParameters.paper())
+    arm = load_arm(TwoLinkParameters.paper("printed"))
     with pytest.raises(StateError, match=r"q0 must have shape \(2,\)"):
         simulate(arm, (0, 0, 0), (0, 0), 1.0)
     with pytest.raises(StateError, match="v0 has non-finite entries at joint"):

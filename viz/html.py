@@ -29,7 +29,12 @@ from twolink_pin.simulation.trajectory import Trajectory
 from .animation import DEFAULT_FPS, Frames, animation_command, make_frames, pack
 from .scene import TRAIL_PATH, ArmScene, Command, set_object, trail_object
 
-PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+#: The plots' line colours: matplotlib's, without its red, which is the time cursor's alone.
+CURSOR_COLOUR = "#d00"
+PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+#: The energy lines, each its own colour whatever terms a run has (the total dark, as in
+#: the report's figures).
+ENERGY_COLOURS = {"T kinetic": "#1f77b4", "V gravity": "#2ca02c", "U spring": "#9467bd", "E total": "#222222"}
 MAX_PLOT_POINTS = 2000  # per series; longer runs are decimated (every k-th sample, the last kept)
 TRAIL_SECONDS = 1.5  # [s] of tip path shown behind the tip
 
@@ -74,8 +79,8 @@ def plot_data(trajectory: Trajectory) -> dict:
     if np.any(np.asarray(trajectory.metadata.stiffness) > 0) or np.any(np.asarray(e.spring) != 0):
         energies.append(("U spring", e.spring))
     energies.append(("E total", e.total))
-    energy_series = [{"label": lab, "colour": PALETTE[i % len(PALETTE)], "values": _round(np.asarray(v)[idx])}
-                     for i, (lab, v) in enumerate(energies)]
+    energy_series = [{"label": lab, "colour": ENERGY_COLOURS[lab], "values": _round(np.asarray(v)[idx])}
+                     for lab, v in energies]
     plots = [
         {"title": "Joint angles q", "unit": "rad", "series": series(trajectory.q, names)},
         {"title": "Joint velocities q'", "unit": "rad/s", "series": series(trajectory.v, names)},
@@ -112,24 +117,49 @@ def page_html(arm: Arm, trajectory: Trajectory, *, fps: float = DEFAULT_FPS, tit
                f"{meta.method} rtol {meta.rtol:g}; relative energy drift {drift:.2e}; "
                f"animation {len(frames.times)} frames at {fps:g} fps. "
                "Play and scrub with the bar below (or meshcat's Animations panel), or click a plot.")
+    body = ("<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"scene-view\"></div>"
+            "<div id=\"time-readout\">t = 0.00 s</div></div>\n"
+            f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
+            "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
+            "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
+            "aria-label=\"animation time\"></div>"
+            "<div id=\"plots\"></div></div>\n</div>\n")
+    return document(title, body, data, ("scene.js", "plots.js", "page.js"))
+
+
+def document(title: str, body: str, data: dict, scripts: Sequence[str], styles: Sequence[str] = ("page.css",)) -> str:
+    """A self-contained page: ``styles`` and ``scripts`` (files of this package) inlined,
+    after meshcat's viewer script and ``data`` as the JSON of ``<script id="twolink-data">``."""
     # Inside <script> the HTML parser reacts to "<!--", "<script" and "</script": no "<",
     # ">" or "&" may reach it. JSON allows them only inside strings, where \u escapes
     # stand for them exactly (JSON.parse restores the text).
     payload = (json.dumps(data, separators=(",", ":"))
                .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
+    css = "".join(_asset(name) for name in styles)
+    js = "".join(f"<script>\n{_asset(name)}</script>\n" for name in scripts)
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        f"<title>{html.escape(title)}</title>\n<style>\n{_asset('page.css')}</style>\n</head>\n<body>\n"
-        "<div id=\"layout\">\n<div id=\"scene-pane\"><div id=\"time-readout\">t = 0.00 s</div></div>\n"
-        f"<div id=\"side\"><h1>{html.escape(title)}</h1><p class=\"meta\">{html.escape(details)}</p>"
-        "<div id=\"controls\"><button id=\"play-button\" type=\"button\">play</button>"
-        "<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"1\" step=\"0.001\" value=\"0\" "
-        "aria-label=\"animation time\"></div>"
-        "<div id=\"plots\"></div></div>\n</div>\n"
+        f"<title>{html.escape(title)}</title>\n<style>\n{css}</style>\n</head>\n<body>\n{body}"
         f"<script>\n{_meshcat_script()}\n</script>\n"
         f"<script id=\"twolink-data\" type=\"application/json\">{payload}</script>\n"
-        f"<script>\n{_asset('page.js')}</script>\n</body>\n</html>\n"
+        f"{js}</body>\n</html>\n"
     )
+
+
+def write_page(text: str, path: str | os.PathLike) -> int:
+    """Write the page ``text`` atomically (temporary file, then rename); return its size [bytes].
+
+    Raises:
+        VizError: the folder does not exist.
+        OutputPathError: the file cannot be written (full disk, read-only folder).
+    """
+    raw = text.encode("utf-8")
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise VizError(f"cannot write {target}: the folder {folder} does not exist")
+    write_bytes(target, raw)  # an OSError (full disk, read-only) is an OutputPathError naming the path
+    return len(raw)
 
 
 def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fps: float = DEFAULT_FPS,
@@ -152,15 +182,7 @@ def export_html(arm: Arm, trajectory: Trajectory, path: str | os.PathLike, *, fp
 
     Raises:
         TrajectoryMismatchError: the trajectory's joints are not the arm's.
-        VizError: bad fps, a geometry that cannot be drawn, or the file cannot be written.
+        VizError: bad fps, a geometry that cannot be drawn, or a missing folder.
+        OutputPathError: the file cannot be written (full disk, read-only folder).
     """
-    text = page_html(arm, trajectory, fps=fps, title=title).encode("utf-8")
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise VizError(f"cannot write {target}: the folder {folder} does not exist")
-    try:
-        write_bytes(target, text)
-    except OSError as err:
-        raise VizError(f"cannot write {target}: {err}") from err
-    return len(text)
+    return write_page(page_html(arm, trajectory, fps=fps, title=title), path)

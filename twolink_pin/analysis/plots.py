@@ -1,17 +1,16 @@
-"""Figures of the analysis results (matplotlib, Agg backend, written atomically)."""
+"""Figures of the analysis results (a matplotlib ``Figure`` on the Agg canvas, written atomically)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._atomic import atomic_write
-from ..errors import OutputPathError
+from .. import _figures
+from .._figures import new_figure
 from ..model.arm import Arm
 from ..model.statics import potential_energy
 from .equilibria import Equilibrium
@@ -22,31 +21,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (imported on first use)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Save ``fig`` to ``path`` through a temporary file and a rename; close it.
+    """Save ``fig`` to ``path`` (120 dpi, tight box) through a temporary file and a rename.
 
     Raises:
-        OutputPathError: the folder of ``path`` does not exist (it is not created: a
-            mistyped folder must not appear on the user's disk).
+        OutputPathError: the folder of ``path`` does not exist (it is not created).
     """
-    path = Path(path)
-    try:
-        if not path.parent.is_dir():
-            raise OutputPathError(f"{path}: folder {path.parent} does not exist", path=str(path))
-        fmt = path.suffix.lstrip(".") or "png"
-        return atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, bbox_inches="tight", format=fmt), binary=True)
-    finally:
-        _pyplot().close(fig)
+    return _figures.save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium], path: str | os.PathLike,
@@ -54,8 +35,8 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
     """Gravity + spring potential over the box with the equilibria marked (1 or 2 joints; else ``None``)."""
     if arm.nv not in (1, 2):
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig = new_figure(figsize=(7, 5.5))
+    ax = fig.subplots()
     if arm.nv == 1:
         qs = np.linspace(box[0, 0], box[0, 1], 4 * resolution)
         ax.plot(qs, [potential_energy(arm, [x]) for x in qs], color="0.2")
@@ -83,32 +64,75 @@ def plot_potential(arm: Arm, box: np.ndarray, equilibria: Sequence[Equilibrium],
     return save_figure(fig, path)
 
 
+def grid_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The two joint axes [rad] of a two-joint pose grid (rows in ``meshgrid(..., indexing="ij")``
+    order, as :func:`~twolink_pin.analysis.motions.pose_grid` makes them), else ``None``."""
+    if q.ndim != 2 or q.shape[1] != 2:
+        return None
+    a, b = np.unique(q[:, 0]), np.unique(q[:, 1])
+    if a.size < 2 or b.size < 2 or a.size * b.size != q.shape[0]:
+        return None
+    grid = np.stack(np.meshgrid(a, b, indexing="ij"), axis=-1).reshape(-1, 2)
+    return (a, b) if np.array_equal(grid, q) else None
+
+
 def plot_torques(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
                  title: str) -> Path:
-    """Motor torque of each joint along the motion, one line per profile."""
-    plt = _pyplot()
-    nv = profiles[0].tau.shape[1]
-    fig, axes = plt.subplots(nv, 1, figsize=(8, 2.6 * nv + 0.6), sharex=True, squeeze=False)
+    """Motor torque of each joint along the motion, one line per profile; for a grid of
+    poses of two joints, a map over the two angles per joint and profile instead.  The
+    labels give each joint's RMS torque and, as the tables do, the RMS over both joints."""
     motion = profiles[0].motion
-    x = motion.t
+    axes_of_grid = None if motion.timed else grid_axes(np.asarray(motion.q))
+    if axes_of_grid is not None:
+        return _plot_torque_maps(profiles, path, joint_names, title, axes_of_grid)
+    nv = profiles[0].tau.shape[1]
+    fig = new_figure(figsize=(8, 2.6 * nv + 0.6))
+    axes = fig.subplots(nv, 1, sharex=True, squeeze=False)
+    x = motion.t if motion.timed else np.arange(1, len(motion) + 1)
     for i, ax in enumerate(axes[:, 0]):
         for p in profiles:
             ax.plot(x, p.tau[:, i], ".-" if not motion.timed else "-", ms=3,
-                    label=f"{p.label} (RMS {p.rms[i]:.3g} N m)")
+                    label=f"{p.label} (RMS {joint_names[i]} {p.rms[i]:.3g} N m, both joints {p.rms_total:.3g} N m)")
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_ylabel(f"{joint_names[i]} torque [N m]")
         ax.legend(loc="best", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time [s]" if motion.timed else "pose index")
+    axes[-1, 0].set_xlabel("time [s]" if motion.timed else "pose (in the order given)")
     fig.suptitle(f"{title}\n{motion.description}", fontsize=10)
+    return save_figure(fig, path)
+
+
+def _plot_torque_maps(profiles: Sequence[TorqueProfile], path: str | os.PathLike, joint_names: Sequence[str],
+                      title: str, grid: tuple[np.ndarray, np.ndarray]) -> Path:
+    """One map per joint (rows) and profile (columns) of the torque holding each pose of a grid."""
+    a, b = grid
+    fig = new_figure(figsize=(3.6 * len(profiles) + 1.2, 6.6), layout="constrained")
+    axes = fig.subplots(2, len(profiles), sharex=True, sharey=True, squeeze=False)
+    da, db = (a[-1] - a[0]) / (a.size - 1), (b[-1] - b[0]) / (b.size - 1)
+    extent = (a[0] - da / 2, a[-1] + da / 2, b[0] - db / 2, b[-1] + db / 2)  # a cell centred on each pose
+    for i in range(2):
+        scale = max(float(np.max(np.abs(p.tau[:, i]))) for p in profiles) or 1.0
+        images = []
+        for j, p in enumerate(profiles):
+            ax = axes[i, j]
+            images.append(ax.imshow(p.tau[:, i].reshape(a.size, b.size).T, origin="lower", extent=extent, aspect="auto",
+                                    cmap="RdBu_r", vmin=-scale, vmax=scale, interpolation="nearest"))
+            ax.set_title((f"{p.label}: RMS {p.rms_total:.3g} N m (both joints)\n" if i == 0 else "")
+                         + f"{joint_names[i]}: RMS {p.rms[i]:.3g} N m", fontsize=9)
+            if i == 1:
+                ax.set_xlabel(f"{joint_names[0]} angle [rad]")
+            if j == 0:
+                ax.set_ylabel(f"{joint_names[1]} angle [rad]")
+        fig.colorbar(images[-1], ax=list(axes[i]), label=f"{joint_names[i]} torque [N m]")
+    fig.suptitle(f"{title}\n{profiles[0].motion.description}", fontsize=10)
     return save_figure(fig, path)
 
 
 def plot_modes(arm: Arm, analysis: ModalAnalysis, path: str | os.PathLike, amplitude: float = 0.35) -> Path:
     """Each mode shape drawn as the arm at ``q +- amplitude * shape`` (x-z plane of the world)."""
-    plt = _pyplot()
     n = len(analysis.modes)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), squeeze=False)
+    fig = new_figure(figsize=(4.2 * n, 4.4))
+    axes = fig.subplots(1, n, squeeze=False)
     drawn = [[(sign, arm.joint_positions(analysis.q + sign * amplitude * mode.shape)) for sign in (0.0, 1.0, -1.0)]
              for mode in analysis.modes]
     every = np.vstack([pts for mode_pts in drawn for _, pts in mode_pts])

@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._atomic import check_output_name, write_text
+from .._atomic import write_text
 from ..checks import json_compatible
-from ..errors import OutputPathError, ParameterError, StateError, TwoLinkWarning
+from ..errors import ParameterError, StateError, TwoLinkWarning
 from ..model.arm import Arm
 from ..numbers import parse_number as number
 from ..urdf_io.loading import load_arm
-from ._common import add_arm_arguments, arm_overrides, resolve_source
+from ._common import add_arm_arguments, add_source, arm_overrides, output_path, resolve_source
 from ._common import parse_vector as vector
 
 if TYPE_CHECKING:  # the analysis package is imported when a subcommand runs
@@ -32,7 +32,7 @@ MOTION_HELP = (
     "the motion: 'quintic:FROM:TO:DURATION' (rest-to-rest move, e.g. quintic:0,0:pi/2,0:2), "
     "'sine:CENTRE:AMPLITUDE:FREQ_HZ:DURATION' (e.g. sine:pi/2,0:0.5,0.5:0.5:4), "
     "'poses:LO:HI:N[,LO:HI:N...]' (a grid of poses to hold, one LO:HI:N per joint), or "
-    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz or .csv). Angles [rad]; 'pi' is allowed"
+    "'file:RUN' (a trajectory saved by 'twolink simulate', .npz, .csv or .mcap). Angles [rad]; 'pi' is allowed"
 )
 
 
@@ -74,8 +74,8 @@ def intervals(text: str, what: str, nv: int) -> list[tuple[float, float]]:
 
 
 def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--motion SPEC``, ``--samples N`` and ``--max-samples N``."""
-    parser.add_argument("--motion", required=True, metavar="SPEC", help=MOTION_HELP)
+    """``--motion MOTION``, ``--samples N`` and ``--max-samples N``."""
+    parser.add_argument("--motion", required=True, metavar="MOTION", help=MOTION_HELP)
     parser.add_argument("--samples", type=int, default=None, metavar="N",
                         help="samples of a quintic or sine motion (default 401 / 50 per period)")
     parser.add_argument("--max-samples", type=int, default=None, metavar="N",
@@ -137,7 +137,7 @@ def parse_motion(spec: str, arm: Arm, samples: int | None = None, *, max_samples
 
 def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
     """SOURCE, the arm overrides, ``--json OUT`` and (optionally) ``--plot OUT.png``."""
-    parser.add_argument("source", metavar="SOURCE", help="a URDF path, 'erd:NAME', or 'paper[:READING]'")
+    add_source(parser)
     add_arm_arguments(parser)
     parser.add_argument("--json", metavar="OUT.json", default=None, help="also write the results as JSON")
     if plot:
@@ -145,23 +145,18 @@ def add_common(parser: argparse.ArgumentParser, plot: bool = True) -> None:
 
 
 def load(args: argparse.Namespace) -> Arm:
+    """The arm of SOURCE and the overrides, once every output asked for (``--json``,
+    ``--plot``, ``--html``) is known to be writable (before any work)."""
+    check_output_folders(*(getattr(args, name, None) for name in ("json", "plot", "html")))
     return load_arm(resolve_source(args.source), **arm_overrides(args))
 
 
 def check_output_folders(*paths: str | os.PathLike | None) -> None:
     """Refuse, before any work, an output (``--json``, ``--plot``) whose folder does not
-    exist or whose name no file can have; ``None`` (not asked for) is skipped.
-
-    Raises:
-        OutputPathError: naming the path.
-    """
+    exist or whose name no file can have (:func:`~._common.output_path`); ``None`` (not asked for) is skipped."""
     for given in paths:
-        if given is None:
-            continue
-        path = check_output_name(given)
-        folder = path.parent if str(path.parent) else Path(".")
-        if not folder.is_dir():
-            raise OutputPathError(f"{path}: the folder {folder} does not exist", path=str(path))
+        if given is not None:
+            output_path(given, "output")
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:
@@ -178,7 +173,8 @@ def write_json(path: str | os.PathLike, data: dict) -> Path:
 def arm_header(arm: Arm) -> list[str]:
     k = ", ".join(f"{x:g}" for x in arm.stiffness)
     q0 = ", ".join(f"{x:.4g}" for x in arm.rest_angles)
-    return [f"source   {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+    return [f"arm      {arm.source}  ({arm.nv} joints: {', '.join(arm.joint_names)})",
+            f"inertia  {arm.inertials()}",
             f"springs  k = ({k}) N m/rad, rest angles q0 = ({q0}) rad; gravity {arm.gravity:g} m/s^2"]
 
 

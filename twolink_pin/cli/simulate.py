@@ -5,15 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import StateError, TrajectoryFileError
+from ..errors import StateError
 from ..simulation.motion import MATLAB_ODE45, METHODS, simulate
-from ..simulation.trajectory_io import SUFFIXES
 from ..urdf_io.loading import load_arm
-from ._common import _number, add_arm_arguments, arm_overrides, parse_vector, resolve_source
+from ._common import _number, add_arm_arguments, add_source, arm_overrides, parse_vector, resolve_source, run_output
 
 PAPER_Q0 = (math.pi / 3.0, math.pi / 4.0)  # [rad], the paper's Section 5 initial angles
 PAPER_T_FINAL = 10.0  # [s]
@@ -26,12 +24,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "simulate",
         help="integrate a motion from an initial state, print its summary and save it",
         description=(
-            "Simulate SOURCE (a URDF path, 'erd:NAME', or 'paper[:READING]') from (q0, v0) and save the "
-            "run as .npz or .csv. Defaults: the paper's run (q0 = pi/3, pi/4 for a two-joint arm, "
+            "Simulate SOURCE from (q0, v0) and save the "
+            "run as .npz, .csv or .mcap (a ROS 2 bag). Defaults: the paper's run (q0 = pi/3, pi/4 for a two-joint arm, "
             "else zeros; v0 = 0; 10 s; 921 samples)."
         ),
     )
-    parser.add_argument("source", metavar="SOURCE")
+    add_source(parser)
     parser.add_argument("--q0", default=None, metavar="Q1,Q2,...", help="initial angles [rad], comma separated")
     parser.add_argument("--v0", default=None, metavar="V1,V2,...", help="initial velocities [rad/s]")
     parser.add_argument("--t-final", default=str(PAPER_T_FINAL), metavar="T", help="end time [s] (default 10)")
@@ -46,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help=f"relative tolerance (default 1e-10; {MATLAB_ODE45}: MATLAB's 1e-3)")
     parser.add_argument("--atol", default=None, metavar="A",
                         help=f"absolute tolerance (default 1e-12; {MATLAB_ODE45}: MATLAB's 1e-6)")
-    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz or .csv")
+    parser.add_argument("--out", required=True, metavar="FILE", help="output file, .npz, .csv or .mcap (a ROS 2 bag)")
     parser.set_defaults(handler=run)
 
 
@@ -61,11 +59,7 @@ def _state(text: str | None, what: str, nv: int, default: np.ndarray) -> np.ndar
 
 def run(args: argparse.Namespace) -> int:
     """Integrate one motion, save it to --out and print its summary; exit status 1 if the integrator gave up, else 0."""
-    out = Path(args.out)
-    if out.suffix.lower() not in SUFFIXES:
-        raise TrajectoryFileError(f"--out {out}: expected a .npz or .csv file name", path=str(out))
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise TrajectoryFileError(f"--out {out}: folder {out.parent} does not exist", path=str(out))
+    out = run_output(args.out)
     t_final = _number(args.t_final, "--t-final")
     samples: int | None = None if args.method == MATLAB_ODE45 else PAPER_SAMPLES
     if args.samples is not None:
@@ -82,7 +76,6 @@ def run(args: argparse.Namespace) -> int:
     q0 = _state(args.q0, "--q0", arm.nv, q0_default)
     v0 = _state(args.v0, "--v0", arm.nv, np.zeros(arm.nv))
     trajectory = simulate(arm, q0, v0, t_final, samples=samples, method=args.method, rtol=rtol, atol=atol)
-    print(f"source {arm.source}; joints {', '.join(arm.joint_names)}; gravity {arm.gravity:g} m/s^2")
     print(trajectory.summary())
     trajectory.save(out)
     print(f"saved {out}")

@@ -27,7 +27,9 @@ squares); the noise is estimated from what the smoothing removes.
 and the torque residual (Pinocchio's RNEA derivatives at the estimate): the errors of
 samples whose windows overlap are correlated exactly as they are; plus the covariance of
 the compensation's own fluctuation (Gaussian fourth moments of the acceleration noise);
-for driven motions, plus the torque noise the angles do not explain.  With recorded
+for driven motions, plus white torque noise, its standard deviation estimated from what
+the same smoothing removes from the recorded torques (as the angle noise is from the
+angles: both signals are smooth, their noise is not).  With recorded
 (exact) derivatives, the ordinary least-squares covariance of the residual.  Not in
 them: the filter's bias (the signal beyond the cut-off is lost), small while the cut-off
 is well above the motion's bandwidth.
@@ -54,13 +56,14 @@ import pinocchio as pin
 import scipy.signal
 from numpy.typing import NDArray
 
-from ..checks import FloatArray
+from ..checks import FloatArray, integer, real
 from ..errors import ExcitationWarning, IdentificationError, StateError
 from ..model.arm import Arm
 from ..simulation.trajectory import Trajectory
+from ..work import check_work
 from .base_parameters import BaseParameters, base_parameters, fixes_scale, identifiable, structural_regressor
 from .filtering import DEFAULT_CUTOFF_HZ, DEFAULT_POLYORDER, sample_rate, savitzky_golay
-from .recording import Recording
+from .recording import MAX_SAMPLES, Recording
 from .regressor import Parameter, parameter_index, parameter_values, regressor, standard_parameters
 from .result import Estimate, IdentificationResult, RestAngle
 
@@ -85,6 +88,11 @@ class _Samples:
     tau: FloatArray
     kernels: FloatArray | None  # (3, window) filter coefficients of q, v, a ("dot" form), None when recorded
     noise: FloatArray | None  # estimated angle noise per joint [rad], None when recorded
+    torque_noise: FloatArray | None  # estimated torque noise per joint [N m] (0 without torques), None when recorded
+
+
+#: Copies of the regressor an identification holds at once (full, base, weighted, normalised).
+REGRESSOR_COPIES = 4
 
 
 def _recordings(recordings: Recording | Trajectory | Sequence[Recording | Trajectory], arm: Arm) -> list[Recording]:
@@ -114,11 +122,11 @@ def _samples(rec: Recording, derivatives: str, cutoff_hz: float, polyorder: int)
         if rec.v is None or rec.a is None:
             raise IdentificationError(f"{rec.source}: derivatives='recorded' but the log has no recorded velocities "
                                       "and accelerations", name="derivatives")
-        return _Samples(rec.q, rec.v, rec.a, tau, None, None), "recorded velocities and accelerations"
+        return _Samples(rec.q, rec.v, rec.a, tau, None, None, None), "recorded velocities and accelerations"
     sg = savitzky_golay(sample_rate(rec.t), cutoff_hz, polyorder)
     q, v, a = sg.derivatives(rec.q)
     inner = sg.interior(len(rec))
-    return (_Samples(q[inner], v[inner], a[inner], tau[inner], sg.kernels(), sg.noise(rec.q)),
+    return (_Samples(q[inner], v[inner], a[inner], tau[inner], sg.kernels(), sg.noise(rec.q), sg.noise(tau)),
             sg.describe())
 
 
@@ -130,12 +138,37 @@ def _known(known: Mapping[str, float] | None, inertia: str, parameters: Sequence
     elif inertia != "identify":
         raise IdentificationError(f"inertia must be 'identify' or 'source', got {inertia!r}", name="inertia",
                                   value=inertia)
+    given: dict[int, str] = {}
     for name, value in (known or {}).items():
-        value = float(value)
-        if not np.isfinite(value):
-            raise IdentificationError(f"known {name} = {value!r} is not finite", name="known", value=value)
-        out[parameter_index(name, parameters, what="known")] = value
+        value = real(value, f"known {name}", error=IdentificationError)
+        index = parameter_index(name, parameters, what="known")
+        if index in given:
+            raise IdentificationError(f"known {name} and known {given[index]} name the same parameter "
+                                      f"{parameters[index].name}; give it once", name="known", value=name)
+        given[index] = name
+        out[index] = value
     return out
+
+
+def _finite_equations(w: FloatArray, y: FloatArray, known: Mapping[int, float], parameters: Sequence[Parameter],
+                      recordings: Sequence[Recording]) -> None:
+    """Refuse equations that overflow: the least squares sums squares of the rows, so an
+    entry over ``sqrt(float max / rows)`` overflows it; a regressor or torque that large comes
+    from a known value or a motion too large to compute with (noise of 1e300 rad, k1 = 1e308)."""
+    ceiling = float(np.sqrt(np.finfo(float).max / max(1, w.shape[0])))
+    with np.errstate(invalid="ignore"):
+        w_ok = np.all(np.abs(w) < ceiling, axis=0)
+        y_ok = bool(np.all(np.abs(y) < ceiling))
+    if np.all(w_ok) and y_ok:
+        return
+    if not np.all(w_ok):
+        column = int(np.flatnonzero(~w_ok)[0])
+        raise IdentificationError(f"{', '.join(r.source for r in recordings)}: the regressor column of "
+                                  f"{parameters[column].name} overflows (angles, velocities or accelerations too "
+                                  "large to compute with)", name="recordings", value=parameters[column].name)
+    shown = ", ".join(f"{parameters[i].name} = {v:g}" for i, v in known.items())
+    raise IdentificationError(f"the torques the known values imply overflow ({shown}): a known value too large to "
+                              "compute with", name="known", value=shown)
 
 
 def _scale_error(arm: Arm, parameters: Sequence[Parameter], known: dict[int, float], friction: bool) -> str:
@@ -163,6 +196,7 @@ def identify(
     derivatives: str = "filter",
     cutoff_hz: float = DEFAULT_CUTOFF_HZ,
     polyorder: int = DEFAULT_POLYORDER,
+    max_samples: int = MAX_SAMPLES,
 ) -> IdentificationResult:
     """Identify the arm's base inertial parameters, springs (``k`` and ``k q0``), damping
     and optionally Coulomb friction from recorded motions.
@@ -186,6 +220,9 @@ def identify(
         cutoff_hz: The filter's -3 dB cut-off [Hz] (the window follows from it and the
             sample rate).
         polyorder: The filter's polynomial degree.
+        max_samples: The most samples (of all recordings) identified from, checked with
+            the regressor's memory before any is built (default
+            :data:`~twolink_pin.identify.recording.MAX_SAMPLES`).
 
     Returns:
         An :class:`IdentificationResult` (estimates, standard errors, condition number,
@@ -219,12 +256,19 @@ def identify(
     unknown = [i for i in range(len(parameters)) if i not in known_values]
     if not unknown:
         raise IdentificationError("every parameter is known; nothing to identify", name="known")
+    samples = sum(len(r) for r in recs)
+    check_work("identify", name="samples", value=samples, estimate=samples, unit="samples",
+               limit=integer(max_samples, "max_samples", minimum=1, error=IdentificationError),
+               option="max_samples (--max-samples)", nbytes=REGRESSOR_COPIES * samples * arm.nv * len(parameters) * 8,
+               error=IdentificationError)
     base = base_parameters(arm, parameters, unknown, friction=friction)
 
     blocks, how = zip(*(_samples(r, derivatives, cutoff_hz, polyorder) for r in recs))
     w_full = np.vstack([regressor(arm, s.q, s.v, s.a, friction=friction) for s in blocks])
     y = np.concatenate([np.zeros(s.tau.size) if is_free else s.tau.ravel() for s in blocks])
-    y = y - (w_full[:, known_idx] @ c if known_idx else 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = y - (w_full[:, known_idx] @ c if known_idx else 0.0)
+    _finite_equations(w_full, y, known_values, parameters, recs)
     wb = base.reduce(w_full[:, unknown])
     if wb.shape[0] <= base.size:
         raise IdentificationError(f"{wb.shape[0] // arm.nv} samples give {wb.shape[0]} equations for {base.size} "
@@ -233,7 +277,11 @@ def identify(
     prior_base = base.values(prior[unknown])
     noise = (None if all(b.kernels is None for b in blocks) else
              _AccelerationNoise(arm, blocks, friction, unknown, base.independent, known_idx, c))
-    fit = _solve(wb, y, prior_base, arm.nv, None if noise is None else noise.gram)
+    try:
+        fit = _solve(wb, y, prior_base, arm.nv, None if noise is None else noise.gram)
+    except np.linalg.LinAlgError as err:
+        raise IdentificationError(f"the least squares of {', '.join(r.source for r in recs)} failed ({err}): the "
+                                  "equations are degenerate or too large to compute with", name="recordings") from err
     theta = prior.copy()
     theta[unknown] = base.expand(fit.theta, prior[unknown])
     theta[known_idx] = c
@@ -274,7 +322,7 @@ def _solve(wb: FloatArray, y: FloatArray, prior: FloatArray, nv: int,
         norms = np.linalg.norm(ww, axis=0)
         scale = np.where(norms > 0.0, norms, 1.0)
         wn = ww / scale
-        u, s, vt = np.linalg.svd(wn, full_matrices=False)
+        _, s, vt = np.linalg.svd(np.linalg.qr(wn, mode="r"))  # wn's singular values and vectors, through its R
         top = s[0] if s.size and s[0] > 0 else 1.0
         on = s > EXCITATION_TOLERANCE * top
         x0 = prior * scale
@@ -413,19 +461,19 @@ def _with_covariance(fit: _Fit, jacobians: _Derivatives, blocks: Sequence[_Sampl
     :math:`\delta\theta = \sum_n G_n \sum_d R_d(n)\,\delta_d(n)` with
     :math:`\delta_d(n) = \sum_k c^d_k\,\varepsilon_{n+k}` (``R_d`` the residual's
     Jacobians, ``G_n`` the estimate's sensitivity to the residual at sample ``n``); for
-    driven motions the residual variance the angle noise does not explain is added as
-    torque noise.  Recorded derivatives: the least-squares covariance of the residual.
+    driven motions plus white torque noise of the standard deviation the same smoothing
+    shows on the recorded torques, :math:`\sum_n G_n \Sigma_\tau G_n^T`.  Recorded
+    derivatives: the least-squares covariance of the residual.
     """
     size, rows = fit.influence.shape
     nv = blocks[0].q.shape[1]
     cov = np.zeros((size, size))
     offset = 0
-    explained = np.zeros(nv)
     for block in blocks:
         n = block.q.shape[0]
         g = fit.influence[:, offset * nv:(offset + n) * nv].reshape(size, n, nv).transpose(1, 0, 2)  # (N, size, nv)
         offset += n
-        if block.kernels is None or block.noise is None:
+        if block.kernels is None or block.noise is None or block.torque_noise is None:
             continue
         jac = jacobians(block.q, block.v, block.a)  # (N, 3, nv, nv)
         coefficient = np.zeros((n + block.kernels.shape[1] - 1, size, nv))
@@ -433,14 +481,12 @@ def _with_covariance(fit: _Fit, jacobians: _Derivatives, blocks: Sequence[_Sampl
             a_d = np.einsum("nsj,nji->nsi", g, jac[:, d])
             coefficient += scipy.signal.fftconvolve(a_d, block.kernels[d][:, np.newaxis, np.newaxis], axes=0)
         cov += np.einsum("msi,mti,i->st", coefficient, coefficient, block.noise**2)
-        gram = block.kernels @ block.kernels.T  # (3, 3)
-        explained += np.einsum("ndji,neji,de,i->j", jac, jac, gram, block.noise**2) / n
-    total = np.array([np.mean(fit.residual[j::nv] ** 2) for j in range(nv)])
-    rest = total if all(b.kernels is None for b in blocks) else (np.zeros(nv) if free else
-                                                                 np.clip(total - explained / len(blocks), 0, None))
-    if np.any(rest > 0):
+        if not free:
+            cov += np.einsum("nsj,ntj,j->st", g, g, block.torque_noise**2)
+    if all(b.kernels is None for b in blocks):
+        total = np.array([np.mean(fit.residual[j::nv] ** 2) for j in range(nv)])
         dof = rows / max(rows - int(np.sum(fit.excited)), 1)
-        cov += (fit.influence * np.tile(rest, rows // nv)[np.newaxis, :] * dof) @ fit.influence.T
+        cov += (fit.influence * np.tile(total, rows // nv)[np.newaxis, :] * dof) @ fit.influence.T
     keep = np.outer(fit.excited, fit.excited)
     return replace(fit, covariance=np.where(keep, cov, np.nan))
 

@@ -1,46 +1,63 @@
 """A recorded motion to identify from: times, joint angles, optionally motor torques and
 (for simulated logs) exact velocities and accelerations.
 
-Read from a :class:`~twolink_pin.simulation.trajectory.Trajectory` or its ``.npz``/``.csv`` file,
-or from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
-every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments).
+Read from a :class:`~twolink_pin.simulation.trajectory.Trajectory` or its ``.npz``/``.csv``/``.mcap``
+file, from a plain CSV log with the same column headers (``t [s]``, ``q[JOINT] [rad]`` for
+every joint, optionally ``tau[JOINT] [N m]``; lines starting with ``#`` are comments), or
+from a robot's ROS 2 bag of ``sensor_msgs/msg/JointState`` (:mod:`twolink_pin.simulation.rosbag_io`
+reads it): position as the angles, effort as the motor torques, times from the first
+message's stamp, resampled to the median period when irregular
+(:func:`~.filtering.even_samples`).
 """
 
 from __future__ import annotations
 
 import csv
-import io
 import os
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import IO
 
 import numpy as np
+import scipy.integrate
 from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, integer, positive
-from ..errors import StateError, TrajectoryFileError
-from ..simulation.trajectory import Trajectory
-from ..simulation.trajectory_io import FORMAT
+from ..errors import RecordingWarning, StateError, TrajectoryFileError
+from ..model.arm import Arm
+from ..model.energy import Energy
+from ..simulation import rosbag_io
+from ..simulation.trajectory import Trajectory, TrajectoryMetadata
+from ..simulation.trajectory_io import FORMAT, MAX_CSV_BYTES, bad_file, open_checked
+from ..work import check_work
+from .filtering import DEFAULT_CUTOFF_HZ, even_samples, sample_rate, savitzky_golay
 
 #: The fewest samples a recording may have.
 MIN_SAMPLES = 3
+#: The most samples a recording read from a file may have by default (``max_samples=``,
+#: ``--max-samples`` raise it): about 30 s of identification and 0.5 GB of regressor.
+MAX_SAMPLES = 200_000
+_FIRST_LINE = 200  #: [characters] read of a CSV's first line to tell its format
+_LONGEST_LINE = 1 << 20  #: [characters] of one line of a plain CSV log
 
 
-def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str]) -> FloatArray:
-    """An ``(n, nv)`` finite float array; the error names the joint and the sample."""
+def _matrix(x: ArrayLike, name: str, n: int, joint_names: Sequence[str], source: str) -> FloatArray:
+    """An ``(n, nv)`` finite float array; the error names the source, the joint and the sample."""
     nv = len(joint_names)
     try:
         arr = np.array(x, dtype=float)
     except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be an ({n}, {nv}) array of numbers", name=name) from err
+        raise StateError(f"{source}: {name} must be an ({n}, {nv}) array of numbers", name=name) from err
     if arr.shape != (n, nv):
-        raise StateError(f"{name} must have shape ({n}, {nv}) (one column per joint: {', '.join(joint_names)}), "
-                         f"got shape {arr.shape}", name=name, expected=f"shape ({n}, {nv})", value=arr.shape)
+        raise StateError(f"{source}: {name} must have shape ({n}, {nv}) (one column per joint: "
+                         f"{', '.join(joint_names)}), got shape {arr.shape}", name=name,
+                         expected=f"shape ({n}, {nv})", value=arr.shape)
     bad = np.argwhere(~np.isfinite(arr))
     if bad.size:
         i, j = (int(x) for x in bad[0])
-        raise StateError(f"{name}[{joint_names[j]}] is not finite at sample {i} ({arr[i, j]!r}); "
+        raise StateError(f"{source}: {name}[{joint_names[j]}] is not finite at sample {i} ({arr[i, j]!r}); "
                          f"{len(bad)} non-finite entries in all", name=f"{name}[{joint_names[j]}]",
                          expected="finite values", value=float(arr[i, j]))
     arr.setflags(write=False)
@@ -91,10 +108,10 @@ class Recording:
                              value=float(t[i + 1]))
         t.setflags(write=False)
         object.__setattr__(self, "t", t)
-        object.__setattr__(self, "q", _matrix(self.q, "q", t.size, names))
+        object.__setattr__(self, "q", _matrix(self.q, "q", t.size, names, self.source))
         for name in ("tau", "v", "a"):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _matrix(getattr(self, name), name, t.size, names))
+                object.__setattr__(self, name, _matrix(getattr(self, name), name, t.size, names, self.source))
         if (self.v is None) != (self.a is None):
             raise StateError(f"{self.source}: give both exact velocities and accelerations, or neither", name="v")
 
@@ -146,6 +163,36 @@ class Recording:
         """A copy without exact velocities and accelerations (they are then filtered from ``q``)."""
         return replace(self, v=None, a=None)
 
+    def as_trajectory(self, arm: Arm, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> Trajectory:
+        """The log as a :class:`Trajectory` of ``arm`` (its joints, in its order), to view or save.
+
+        Angles and torques (zeros when none were recorded) as recorded; velocities and
+        accelerations as recorded or else from the Savitzky-Golay filter (its ends
+        included); the energies from ``arm``'s model at those states, the damping's
+        dissipation and the torque's work by the trapezoidal rule.  The metadata's method
+        is ``"recorded"`` and its message says what was computed.
+        """
+        rec = self.columns(arm.joint_names)
+        if rec.v is not None and rec.a is not None:
+            v, a, how = rec.v, rec.a, "recorded velocities and accelerations"
+        else:
+            sg = savitzky_golay(sample_rate(rec.t), cutoff_hz)
+            _, v, a = sg.derivatives(rec.q)
+            how = f"velocities and accelerations from a {sg.describe()}"
+        tau = np.zeros_like(rec.q) if rec.tau is None else rec.tau
+        energies = [arm.energy(qi, vi) for qi, vi in zip(rec.q, v)]
+        kinetic, gravity, spring = (np.array([getattr(e, n) for e in energies]) for n in ("kinetic", "gravity",
+                                                                                          "spring"))
+        power = {"dissipated": np.sum(arm.damping * v**2, axis=1), "input_work": np.sum(tau * v, axis=1)}
+        work = {k: scipy.integrate.cumulative_trapezoid(p, rec.t, initial=0.0) for k, p in power.items()}
+        return Trajectory(
+            t=rec.t, q=rec.q, v=v, a=a, tau=tau, energy=Energy(kinetic, gravity, spring, kinetic + gravity + spring),
+            dissipated=work["dissipated"], input_work=work["input_work"], success=True,
+            message=f"recorded motion ({rec.source}); {how}; energies from the model of {arm.source}", nfev=0,
+            metadata=TrajectoryMetadata.of_arm(arm, "recorded", has_torque=rec.tau is not None,
+                                               extra={"recording": rec.source}),
+        )
+
     @classmethod
     def from_trajectory(cls, trajectory: Trajectory, *, source: str = "trajectory") -> Recording:
         """The angles, torques and exact derivatives of a simulated :class:`Trajectory`
@@ -155,34 +202,128 @@ class Recording:
                    a=trajectory.a, source=source)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> Recording:
-        """A trajectory file (``.npz`` or ``.csv`` as :meth:`Trajectory.save` writes) or a
-        plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally ``tau[JOINT] [N m]``.
+    def load(cls, path: str | os.PathLike, *, topic: str = rosbag_io.TOPIC, joints: Sequence[str] | None = None,
+             max_bytes: int | None = None, max_messages: int | None = None,
+             max_samples: int | None = None) -> Recording:
+        """A trajectory file (``.npz``, ``.csv`` or ``.mcap`` as :meth:`Trajectory.save`
+        writes), a plain CSV log of ``t [s]``, ``q[JOINT] [rad]`` and optionally
+        ``tau[JOINT] [N m]``, or a robot's ROS 2 bag (a rosbag2 folder or a ``.mcap`` file).
+
+        A bag's ``topic`` of ``sensor_msgs/msg/JointState`` gives the angles (position),
+        the torques (effort, when recorded) and the times (``header.stamp``, from the
+        first message's); ``joints`` picks the columns by name (default: every joint of
+        the first message).  What had to change for the filter is warned
+        (:class:`~twolink_pin.errors.RecordingWarning`): joints ignored, repeated messages
+        dropped, receive times for unstamped messages, irregular samples resampled.
+        ``max_bytes`` and ``max_messages`` raise the bag's limits
+        (:mod:`twolink_pin.simulation.rosbag_io`).
+
+        Every format goes through one reader check first: a regular file (a FIFO or a
+        device is refused by its kind) of at most the format's size limit, read as UTF-8
+        with bounded lines; a plain CSV of more than ``max_samples`` rows (default
+        :data:`MAX_SAMPLES`) is refused as soon as its row ``max_samples + 1`` is read.
 
         Raises:
-            TrajectoryFileError: the file is missing or not a log.
-            StateError: a value is not finite, or the times are not strictly increasing.
+            TrajectoryFileError: the file is missing or not a log; a bag without the topic,
+                with another message type on it, corrupt, truncated, a joint missing,
+                arrays of unequal length, stamps going back (naming bag and topic).
+            StateError: a value is not finite, the times are not strictly increasing, or a
+                bag's gap is too long to fill.
+            DependencyError: a bag without the rosbags package (the ``ros`` extra).
+
+        Every file goes through one reader check first: a regular file (a FIFO or a device
+        is refused by its kind) within its size limit, read as UTF-8 with bounded lines; a
+        log of more than ``max_samples`` samples (default :data:`MAX_SAMPLES`; a plain CSV as
+        soon as its row ``max_samples + 1`` is read) is refused.
         """
         path = Path(path)
+        limit = MAX_SAMPLES if max_samples is None else integer(max_samples, "max_samples", minimum=MIN_SAMPLES)
+        if rosbag_io.is_bag(path):
+            limits = {"max_bytes": max_bytes, "max_messages": max_messages}
+            if topic == rosbag_io.TOPIC and rosbag_io.has_run_header(path, **limits):
+                recording = cls.from_trajectory(Trajectory.load(path, max_bytes=max_bytes), source=str(path))
+                return recording if joints is None else recording.columns(joints)
+            return _load_bag(path, topic, joints, **limits)
         if path.suffix.lower() == ".csv" and not _is_trajectory_csv(path):
-            return _load_plain_csv(path)
-        return cls.from_trajectory(Trajectory.load(path), source=str(path))
+            recording = _load_plain_csv(path, limit)
+        else:
+            recording = cls.from_trajectory(Trajectory.load(path), source=str(path))
+        check_work(f"{path}", name="samples", value=len(recording), estimate=len(recording), unit="samples",
+                   limit=limit, option="max_samples (--max-samples)")
+        return recording if joints is None else recording.columns(joints)
+
+    def columns(self, joints: Sequence[str]) -> Recording:
+        """The recording of ``joints`` only, in that order.
+
+        Raises:
+            StateError: a joint that is not recorded (naming it and the recorded ones).
+        """
+        missing = [j for j in joints if j not in self.joint_names]
+        if missing:
+            raise StateError(f"{self.source}: no joint {', '.join(missing)} recorded (the log has "
+                             f"{', '.join(self.joint_names)})", name="joints", value=missing[0])
+        cols = [self.joint_names.index(j) for j in joints]
+
+        def pick(x: FloatArray | None) -> FloatArray | None:
+            return None if x is None else x[:, cols]
+
+        return Recording(t=self.t, q=self.q[:, cols], joint_names=tuple(joints), tau=pick(self.tau), v=pick(self.v),
+                         a=pick(self.a), source=self.source)
+
+
+def _load_bag(path: Path, topic: str, joints: Sequence[str] | None, **limits: int | None) -> Recording:
+    """A robot's joint states, evenly spaced for the filter; every change warned."""
+    states = rosbag_io.read_joint_states(path, topic, None if joints is None else tuple(joints), **limits)
+    where = states.where
+    notes = []
+    if states.extra_joints:
+        notes.append(f"{where}: joint(s) {', '.join(states.extra_joints)} ignored (not asked for: "
+                     f"{', '.join(states.joint_names)} are read)")
+    if states.time_source != "header.stamp":
+        notes.append(f"{where}: times from the bag's {states.time_source}")
+    if states.duplicates:
+        notes.append(f"{where}: {states.duplicates} message(s) repeating the previous one (same stamp and values) "
+                     "dropped")
+    if len(states.stamps) < MIN_SAMPLES:
+        raise StateError(f"{where}: {len(states.stamps)} samples are too few (at least {MIN_SAMPLES})", name="t",
+                         value=len(states.stamps))
+    t = (states.stamps - states.stamps[0]) / 1e9  # [s] from the first message; integer ns until then
+    t, columns, how = even_samples(t, {"q": states.position, "tau": states.effort}, where=where)
+    if how is not None:
+        notes.append(how)
+    for note in notes:
+        warnings.warn(note, RecordingWarning, stacklevel=3)
+    label = where if how is None else f"{where} (resampled)"
+    q = columns["q"]
+    assert q is not None  # the position is always recorded
+    return Recording(t=t, q=q, joint_names=states.joint_names, tau=columns["tau"], source=label)
 
 
 def _is_trajectory_csv(path: Path) -> bool:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.readline().startswith(f"# {FORMAT}")
-    except FileNotFoundError as err:
-        raise TrajectoryFileError(f"{path}: no such file", path=str(path)) from err
-    except (OSError, UnicodeDecodeError) as err:
-        raise TrajectoryFileError(f"{path}: cannot be read as UTF-8 text ({err})", path=str(path)) from err
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            return fh.readline(_FIRST_LINE).startswith(f"# {FORMAT}")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
 
 
-def _load_plain_csv(path: Path) -> Recording:
-    text = path.read_text(encoding="utf-8")
-    rows = [r for r in csv.reader(io.StringIO("\n".join(line for line in text.split("\n")
-                                                        if not line.lstrip().startswith("#")))) if r]
+def _load_plain_csv(path: Path, max_samples: int) -> Recording:
+    with open_checked(path, MAX_CSV_BYTES, "r") as fh:
+        try:
+            lines = (line for line in _bounded(path, fh) if not line.lstrip().startswith("#"))
+            rows: list[list[str]] = []
+            for row in csv.reader(lines):
+                if not row:
+                    continue
+                rows.append(row)
+                if len(rows) > max_samples + 1:
+                    check_work(f"{path}", name="samples", value=f"more than {max_samples}",
+                               estimate=len(rows) - 1, unit="samples", limit=max_samples,
+                               option="max_samples (--max-samples)")
+        except UnicodeDecodeError as err:
+            raise bad_file(path, f"cannot be read as UTF-8 text ({err})") from err
+        except csv.Error as err:
+            raise bad_file(path, f"not a readable CSV ({err})") from err
     if not rows:
         raise TrajectoryFileError(f"{path}: no column header", path=str(path))
     header = [h.strip() for h in rows[0]]
@@ -208,3 +349,17 @@ def _load_plain_csv(path: Path) -> Recording:
     tau = values[:, [i for i, _ in tau_cols]] if tau_cols else None
     return Recording(t=values[:, 0], q=values[:, [i for i, _ in q_cols]], joint_names=tuple(names), tau=tau,
                      source=str(path))
+
+
+def _bounded(path: Path, fh: IO[str]) -> Iterator[str]:
+    """The lines of ``fh``, each read with a bounded ``readline`` (a file of one endless
+    line, ``/dev/zero`` renamed, is refused at :data:`_LONGEST_LINE` characters)."""
+    number = 0
+    while True:
+        text = fh.readline(_LONGEST_LINE + 1)
+        number += 1
+        if not text:
+            return
+        if len(text) > _LONGEST_LINE:
+            raise bad_file(path, f"line {number} is longer than {_LONGEST_LINE} characters")
+        yield text

@@ -148,12 +148,6 @@ def accelerations(c: PlanarTwoLink, q1: float, q2: float, v1: float, v2: float, 
     return a1 + (c.b * tau1 - m12 * u2) / det, a2 + s * ((m11 * u2 - m12 * tau1) / det)
 
 
-def gravity_energy(c: PlanarTwoLink, q1: float, q2: float) -> float:
-    """Gravity energy V [J] at the angles ``q``."""
-    t2 = c.s * q2
-    return c.V0 + c.g1 * math.sin(q1 + c.phi1) + c.g2 * math.sin(q1 + t2 + c.phi2)
-
-
 # ---------------------------------------------------------------------------------------
 # Recognition from a Pinocchio model.
 
@@ -257,7 +251,6 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
     data = model.createData()
     rng = np.random.default_rng(21)
     k, r, d = np.array([c.k1, c.k2]), np.array([c.r1, c.r2]), np.array([c.d1, c.d2])
-    worst = 0.0
     for _ in range(states):
         q = rng.uniform(-math.pi, math.pi, 2)
         v = rng.uniform(-2.0, 2.0, 2)
@@ -271,7 +264,6 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
             if not error <= PROOF_TOLERANCE:
                 return (f"pinocchio: the planar two-link form differs from Pinocchio's ABA by {error:.2g} "
                         f"(relative) at q = {q.tolist()}, v = {v.tolist()}")
-            worst = max(worst, error)
     return None
 
 

@@ -1,4 +1,4 @@
-"""What the paper printed: the numbers of its Section 5 (SPEC.md section 4), the target of
+"""What the paper printed: the numbers of its Section 5 (docs/model.md §4), the target of
 the reproduction, with the precision they were printed to."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ PRINTED_DIGITS = 0.5 * PRINTED_UNIT
 #: The paper's sample count: MATLAB's ode45 returns 1 + Refine x steps rows (Refine = 4).
 PAPER_SAMPLES = 921
 
-#: SPEC.md section 4, with units; pairs are (start, end) or (min, max).
+#: docs/model.md §4, with units; pairs are (start, end) or (min, max).
 PAPER_TABLE: tuple[tuple[str, str, str, tuple[float, ...]], ...] = (
     ("energy", "total energy (constant)", "J", (17.4636,)),
     ("q_initial", "q1, q2 at t = 0", "rad", (1.0472, 0.7854)),
@@ -34,6 +34,10 @@ SOLVER_DEPENDENT: tuple[tuple[str, int, str], ...] = (
     ("kinetic_range", 1, "max T"),
     ("gravity_range", 0, "min V"),
 )
+
+#: The unit of each of :data:`SOLVER_DEPENDENT`, from its row of :data:`PAPER_TABLE`.
+UNITS: dict[str, str] = {name: next(unit for k, _, unit, _ in PAPER_TABLE if k == key)
+                         for key, _, name in SOLVER_DEPENDENT}
 
 
 def paper_energy_inconsistency() -> float:

@@ -53,7 +53,7 @@ import stat
 import warnings
 import zipfile
 import zlib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any, NamedTuple
 
@@ -148,7 +148,8 @@ def parse_json(path: str | os.PathLike, text: str, *, max_depth: int = MAX_JSON_
         raise bad_file(path, f"metadata is not valid JSON ({type(err).__name__}: {err})") from err
 
 
-def _parse_header(path: Path, text: str) -> tuple[tuple[str, ...], dict[str, Any]]:
+def parse_header(path: str | os.PathLike, text: str) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """The joint names and the checked JSON header ``text`` of a trajectory file."""
     raw = parse_json(path, text)
     if not isinstance(raw, dict) or raw.get("format") != FORMAT:
         raise bad_file(path, f"not a {FORMAT} file (no '{FORMAT}' header)")
@@ -173,7 +174,10 @@ def _parse_header(path: Path, text: str) -> tuple[tuple[str, ...], dict[str, Any
     return tuple(names), raw
 
 
-def _check(path: Path, header: dict[str, Any], names: tuple[str, ...], arrays: dict[str, np.ndarray]) -> RawTrajectory:
+def check_arrays(path: str | os.PathLike, header: dict[str, Any], names: tuple[str, ...],
+                 arrays: dict[str, np.ndarray]) -> RawTrajectory:
+    """``arrays`` checked against the format (shapes for the joint count, finite, ``t``
+    strictly increasing), with the header, as a :class:`RawTrajectory`."""
     nv = len(names)
     t = arrays["t"]
     n = t.shape[0] if t.ndim == 1 else -1
@@ -193,7 +197,7 @@ def _check(path: Path, header: dict[str, Any], names: tuple[str, ...], arrays: d
     return RawTrajectory(header, names, arrays)
 
 
-def _open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
+def open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
     """``path`` opened for reading once it is known to be a regular file of at most
     ``max_bytes`` (a FIFO would block the open, a device has no end)."""
     try:
@@ -216,21 +220,12 @@ def _open_checked(path: Path, max_bytes: int, mode: str) -> IO[Any]:
         raise bad_file(path, f"cannot be read ({err.strerror or err})") from err
 
 
-# ---------------------------------------------------------------------- atomic write
-def _atomic_write(path: Path, write: Callable[[Any], None], *, binary: bool) -> None:
-    try:
-        atomic_write(path, write, binary=binary)
-    except FileNotFoundError as err:
-        raise TrajectoryFileError(f"{path}: {err}", path=str(path)) from err
-    except OSError as err:
-        raise TrajectoryFileError(f"{path}: cannot be written ({err.strerror or err})", path=str(path)) from err
-
-
 def _suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise TrajectoryFileError(
-            f"{path}: unknown trajectory format {suffix or '(no suffix)'!r}; expected .npz or .csv", path=str(path)
+            f"{path}: unknown trajectory format {suffix or '(no suffix)'!r}; expected .npz, .csv or .mcap (ROS 2 bag)",
+            path=str(path),
         )
     return suffix
 
@@ -240,7 +235,7 @@ def _save_npz(path: Path, header: dict[str, Any], arrays: dict[str, np.ndarray])
     # Any: a **dict of arrays might also fill np.savez(allow_pickle: bool), which mypy refuses.
     out: dict[str, Any] = {name: np.asarray(arrays[name], dtype=float) for name in ARRAY_NAMES}
     out["metadata"] = np.array([json.dumps(header)])
-    _atomic_write(path, lambda fh: np.savez(fh, **out), binary=True)
+    atomic_write(path, lambda fh: np.savez(fh, **out), binary=True)
 
 
 def _read_exactly(fh: IO[bytes], n: int) -> bytes:
@@ -334,7 +329,7 @@ def _read_member(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, name: s
 
 
 def _load_npz(path: Path, max_bytes: int, max_ratio: float) -> RawTrajectory:
-    with _open_checked(path, max_bytes, "rb") as raw_fh:
+    with open_checked(path, max_bytes, "rb") as raw_fh:
         if raw_fh.read(4) != b"PK\x03\x04":
             raise bad_file(path, "is not a readable .npz archive (no zip header)")
         raw_fh.seek(0)
@@ -356,8 +351,8 @@ def _load_npz(path: Path, max_bytes: int, max_ratio: float) -> RawTrajectory:
     raw_meta = loaded.pop("metadata")
     if raw_meta.shape != (1,):
         raise bad_file(path, f"'metadata' must be a one-element string array, got {raw_meta.dtype} {raw_meta.shape}")
-    names, header = _parse_header(path, str(raw_meta[0]))
-    return _check(path, header, names, loaded)
+    names, header = parse_header(path, str(raw_meta[0]))
+    return check_arrays(path, header, names, loaded)
 
 
 # ---------------------------------------------------------------------- csv
@@ -381,7 +376,7 @@ def _save_csv(path: Path, header: dict[str, Any], arrays: dict[str, np.ndarray],
         for row in table.tolist():
             writer.writerow([repr(x) for x in row])
 
-    _atomic_write(path, write, binary=False)
+    atomic_write(path, write, binary=False)
 
 
 def _line(fh: IO[str], limit: int, path: Path, number: int, what: str) -> str:
@@ -428,7 +423,7 @@ def _first_bad_row(path: Path, fh: IO[str], width: int, first_line: int) -> Traj
 
 
 def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
-    with _open_checked(path, max_bytes, "r") as fh:
+    with open_checked(path, max_bytes, "r") as fh:
         try:
             first = _line(fh, _MAX_FIRST_LINE, path, 1, "the format line")
             if not first.startswith(f"# {FORMAT}"):
@@ -436,7 +431,7 @@ def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
             second = _line(fh, max_bytes, path, 2, "the metadata")
             if not second.startswith("# metadata: "):
                 raise bad_file(path, "second line must be '# metadata: <JSON>'")
-            names, header = _parse_header(path, second[len("# metadata: "):])
+            names, header = parse_header(path, second[len("# metadata: "):])
             expected = csv_columns(names)
             try:
                 got = next(csv.reader([_line(fh, _MAX_HEADER_LINE, path, 3, "the column header")]), [])
@@ -471,7 +466,7 @@ def _load_csv(path: Path, max_bytes: int) -> RawTrajectory:
     for name, _ in SCALAR_QUANTITIES:
         arrays[name] = values[:, col]
         col += 1
-    return _check(path, header, names, arrays)
+    return check_arrays(path, header, names, arrays)
 
 
 # ---------------------------------------------------------------------- public

@@ -40,7 +40,7 @@ def _hostile_urdf(tmp: Path, names: dict[str, str], *, encode: Callable[[str], s
     """The shipped two-link URDF with the elements named in ``names`` renamed (its
     joints' and links' ``name=`` and the ``link=`` references to them), each new name
     written by ``encode`` (default: XML entities for ``&<>"'``)."""
-    from twolink_pin.urdf_io.shipped import shipped_urdf_path
+    from twolink_pin.reproduce.shipped import shipped_urdf_path
 
     write = encode or (lambda text: html.escape(text, quote=True))
     text = Path(shipped_urdf_path("twolink.urdf")).read_text(encoding="utf-8")
@@ -179,7 +179,8 @@ def _long_names(tmp: Path):  # noqa: ANN202
 def _saved_run(tmp: Path) -> str:
     from twolink_pin import TwoLinkParameters, load_arm, simulate
 
-    simulate(load_arm(TwoLinkParameters.paper()), [0.3, 0.2], [0.0, 0.0], 0.2, samples=11).save(tmp / "run.npz")
+    arm = load_arm(TwoLinkParameters.paper("printed"))
+    simulate(arm, [0.3, 0.2], [0.0, 0.0], 0.2, samples=11).save(tmp / "run.npz")
     return "run.npz"
 
 
@@ -279,7 +280,7 @@ def _play(**kwargs: Any) -> Callable[[], Any]:
         from twolink_pin import TwoLinkParameters, load_arm, simulate
         from twolink_pin.viz import play
 
-        arm = load_arm(TwoLinkParameters.paper())
+        arm = load_arm(TwoLinkParameters.paper("printed"))
         run = simulate(arm, [0.3, 0.2], [0.0, 0.0], 0.2, samples=11)
         return play(arm, run, log=lambda line: None, **kwargs)  # refused before a server starts
 
