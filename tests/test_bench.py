@@ -255,3 +255,14 @@ def test_a_lower_bound_verdict_follows_its_numbers(monkeypatch):
         assert "lower bound" in entry["name"] and entry["ratio"] == pytest.approx(mujoco_seconds / 6.4)
         assert entry["met"] is met
         assert ("missed:" in entry["why"]) is (not met)
+
+
+def test_the_arithmetic_bound_follows_the_rate_and_the_peak():
+    from twolink_pin.benchmarks import suite
+
+    th = {"rows": [{"B": 2000, "motion_steps_per_second": {"compiled": 5e7}}], "peak_gflops": 10.0,
+          "flops_per_motion_step": 100}
+    assert suite.arithmetic_bound(th) == {"ns_per_motion_step": 20.0, "bound_ns": 10.0, "fraction_of_bound": 0.5}
+    th["peak_gflops"] = 20.0
+    assert suite.arithmetic_bound(th)["fraction_of_bound"] == 0.25
+    assert suite.arithmetic_bound({"rows": th["rows"]}) == {}  # no peak measured: no bound claimed
