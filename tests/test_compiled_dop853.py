@@ -12,7 +12,7 @@ import scipy.integrate
 
 from tests.conftest import random_parameters, random_springs
 from twolink_pin import TwoLinkParameters, load_arm, simulate
-from twolink_pin.errors import SimulationError, StateError
+from twolink_pin.errors import StateError
 from twolink_pin.reference.closed_form import state_derivative
 from twolink_pin.simulation.compiled.dop853 import DOP_FINISHED, DOP_WORK_LIMIT, dop853_two_link
 from twolink_pin.simulation.compiled.two_link import packed_parameters
@@ -152,15 +152,18 @@ def test_bad_backend_and_options_are_refused() -> None:
             simulate(arm, [0.1, 0.2], [0, 0], 0.5, backend="scipy", **options)
 
 
-def test_a_blow_up_is_reported_as_on_the_scipy_path() -> None:
+def test_an_unrepresentable_start_is_refused_alike_on_both_paths() -> None:
+    """A start of 1e200 rad/s (which used to blow up in the solver) leaves no bits for the
+    motion at rtol 1e-10: both paths refuse it up front with the same error."""
     arm = _arm()
     errors = {}
     for backend in ("scipy", "compiled"):
-        with pytest.raises(SimulationError) as info:
+        with pytest.raises(StateError) as info:
             simulate(arm, [0.1, 0.2], [1e200, -1e200], 1.0, backend=backend)
         errors[backend] = info.value
-    assert errors["compiled"].quantity == errors["scipy"].quantity
-    assert errors["compiled"].time == pytest.approx(errors["scipy"].time)
+    assert errors["compiled"].name == errors["scipy"].name == "v0"
+    assert str(errors["compiled"]) == str(errors["scipy"])
+    assert "4.5e+05" in str(errors["compiled"])  # the largest |v0| whose spacing is below rtol
 
 
 def test_the_rtol_floor_warns_as_scipy_does() -> None:
@@ -205,5 +208,5 @@ def test_the_compiled_ode45_reports_bad_options_and_blow_ups_as_the_python_one()
         with pytest.raises(StateError) as info:
             simulate(arm, [1.0, 0.5], [0, 0], 1.0, method="matlab-ode45", refine=0, backend=backend)
         assert info.value.name == "refine", backend
-        with pytest.raises(SimulationError, match="matlab-ode45|non-finite"):
+        with pytest.raises(StateError, match="v0 cannot be represented finely enough"):
             simulate(arm, [1.0, 0.5], [1e200, -1e200], 1.0, method="matlab-ode45", backend=backend)
