@@ -80,19 +80,15 @@ def test_simulate_prints_the_arm_it_ran(tmp_path, capsys) -> None:
 
 
 def test_the_source_help_says_what_paper_means(capsys) -> None:
-    with pytest.raises(SystemExit):
-        main(["simulate", "--help"])
+    assert main(["simulate", "--help"]) == 0  # main returns argparse's exit status
     text = " ".join(capsys.readouterr().out.split())
     assert "'paper' (the paper's Section 5 arm as its results were computed: the slender-rod reading" in text
     assert "'paper:printed' is the text's I = 1 kg m^2" in text
 
 
 def test_a_mistyped_option_points_to_the_subcommand_help(capsys) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["simulate", "paper", "--t-finl", "1", "--out", "x.npz"])
-    assert info.value.code == 2
+    assert main(["simulate", "paper", "--t-finl", "1", "--out", "x.npz"]) == 2
     err = capsys.readouterr().err
     assert "unrecognized arguments: --t-finl" in err and "(see 'twolink simulate --help')" in err
-    with pytest.raises(SystemExit):
-        main(["sweep", "show", "s.zarr", "--bogus"])
+    assert main(["sweep", "show", "s.zarr", "--bogus"]) == 2
     assert "(see 'twolink sweep show --help')" in capsys.readouterr().err

@@ -92,7 +92,8 @@ def output_path(given: str | os.PathLike, option: str, suffixes: Sequence[str] =
     """
     path = check_output_name(given)
     if suffixes and path.suffix.lower() not in suffixes:
-        raise OutputPathError(f"{option} {path}: expected a {' or '.join(suffixes)} file name", path=str(path))
+        listed = suffixes[0] if len(suffixes) == 1 else f"{', '.join(suffixes[:-1])} or {suffixes[-1]}"
+        raise OutputPathError(f"{option} {path}: expected a {listed} file name", path=str(path))
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise OutputPathError(f"{option} {path}: folder {folder} does not exist", path=str(path))
