@@ -111,8 +111,7 @@ def test_optimal_that_misses_its_goal_exits_1_and_says_why_on_the_last_line(tmp_
 
 
 def test_optimal_help_documents_the_exit_status_and_the_tolerance(capsys):
-    with pytest.raises(SystemExit):
-        main(["optimal", "--help"])
+    assert main(["optimal", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "exit status: 0 when every solve is solved; 1 when one is not" in text and "--goal-tolerance" in text
 

@@ -109,11 +109,13 @@ def plot_suffixes() -> tuple[str, ...]:
 
 def check_outputs(args: argparse.Namespace) -> None:
     """Check the ``--json`` and ``--plot`` outputs a parsed command line asks for with
-    :func:`output_path` (``--plot`` in a format matplotlib writes), before its handler runs."""
-    if getattr(args, "json", None):
-        output_path(args.json, "--json")
-    if getattr(args, "plot", None):
-        output_path(args.plot, "--plot", plot_suffixes())
+    :func:`output_path` (``--plot`` in a format matplotlib writes), before its handler runs.
+    A ``--json`` that is a flag (``twolink info --json`` prints JSON) names no file."""
+    json_out, plot_out = getattr(args, "json", None), getattr(args, "plot", None)
+    if isinstance(json_out, (str, os.PathLike)):
+        output_path(json_out, "--json")
+    if isinstance(plot_out, (str, os.PathLike)):
+        output_path(plot_out, "--plot", plot_suffixes())
 
 
 def run_output(text: str) -> Path:
