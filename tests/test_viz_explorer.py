@@ -108,6 +108,17 @@ def test_the_command_writes_the_page_and_refuses_bad_input(tmp_path, capsys):
     assert not (tmp_path / "x.html").exists()
 
 
+@needs_chromium
+def test_measure_times_the_page_it_writes(tmp_path, capsys):
+    """--measure opens the page while the command runs (its --html file is renamed into
+    place only at the end, all or none): it must time the page, and the file must land."""
+    out = tmp_path / "explore.html"
+    assert main(["explore", "paper", "--html", str(out), "--measure"]) == 0
+    printed = capsys.readouterr().out
+    assert "in headless Chromium: recomputing 10 s took" in printed and " steps)" in printed
+    assert out.stat().st_size > 100_000
+
+
 # ---------------------------------------------------------------------- in the browser
 @pytest.fixture(scope="module")
 def browser():

@@ -37,9 +37,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=run)
 
 
-def measure(path: str) -> dict:
-    """Open the page in headless Chromium and time :data:`MEASURE_RUNS` recomputations of
-    10 s (motion, energies, equilibria, frequencies, plots) with ``performance.now()``."""
+def measure(page: str) -> dict:
+    """Open the page's text in headless Chromium and time :data:`MEASURE_RUNS`
+    recomputations of 10 s (motion, energies, equilibria, frequencies, plots) with
+    ``performance.now()``. The browser reads a scratch copy in a temporary folder: the
+    ``--html`` file itself is renamed into place only when the command ends (all or none)."""
+    import tempfile
     from pathlib import Path
 
     from twolink_pin.viz.browser import Browser
@@ -50,15 +53,18 @@ def measure(path: str) -> dict:
               " mo.push(t.motion_ms); } ms.sort((a, b) => a - b); mo.sort((a, b) => a - b);"
               " return {median: ms[ms.length >> 1], min: ms[0], max: ms[ms.length - 1], motion: mo[mo.length >> 1],"
               " steps: x.timing().steps}; })()")
-    with Browser() as browser:
-        browser.open(Path(path).resolve().as_uri())
+    with tempfile.TemporaryDirectory(prefix="twolink-explore-") as folder, Browser() as browser:
+        scratch = Path(folder) / "explore.html"
+        scratch.write_text(page, encoding="utf-8")
+        browser.open(scratch.as_uri())
         browser.wait_for("window.twolinkExplorer && document.body.dataset.ready === '1'")
         return dict(browser.evaluate(script))
 
 
 def run(args: argparse.Namespace) -> int:
     """Write the explorer page (and with --measure time it in Chromium); exit status 0."""
-    from twolink_pin.viz.explorer import export_explorer
+    from twolink_pin.viz.explorer import explorer_html
+    from twolink_pin.viz.html import write_page
 
     from ..urdf_io.loading import load_arm
     from .simulate import PAPER_Q0
@@ -66,10 +72,11 @@ def run(args: argparse.Namespace) -> int:
     arm = load_arm(resolve_source(args.source), **arm_overrides(args))
     q0 = np.array(PAPER_Q0) if args.q0 is None else parse_vector(args.q0, "--q0", arm.nv)
     v0 = np.zeros(arm.nv) if args.v0 is None else parse_vector(args.v0, "--v0", arm.nv)
-    size = export_explorer(arm, args.html, q=q0, v=v0, t_final=_number(args.t_final, "--t-final"))
+    page = explorer_html(arm, q=q0, v=v0, t_final=_number(args.t_final, "--t-final"))
+    size = write_page(page, args.html)
     print(f"wrote {args.html}: {size / 1e6:.2f} MB ({size} bytes); the spring explorer of {arm.source}")
     if args.measure:
-        m = measure(args.html)
+        m = measure(page)
         print(f"in headless Chromium: recomputing 10 s took {m['median']:.1f} ms (median of {MEASURE_RUNS} "
               f"after {WARM_UP} untimed; fastest {m['min']:.1f} ms, slowest {m['max']:.1f} ms), of which the "
               f"motion and its energies {m['motion']:.1f} ms ({m['steps']} steps)")
