@@ -13,17 +13,21 @@ import twolink_pin
 
 PACKAGE = Path(twolink_pin.__file__).resolve().parent
 
-#: Compiles (or loads) a kernel and checks one Euler step of it against Pinocchio's ABA.
+#: Compiles (or loads) one small kernel (the batched accelerations: a few seconds to
+#: compile, where the whole batch integrator takes minutes) and checks it against
+#: Pinocchio's ABA.
 RUN_KERNEL = textwrap.dedent("""
     import warnings
     warnings.simplefilter("always")
     import numpy as np
-    from twolink_pin import TwoLinkParameters, load_arm, simulate_batch
+    from twolink_pin import TwoLinkParameters, load_arm
+    from twolink_pin.simulation.compiled.batch import batch_accelerations
+    from twolink_pin.simulation.compiled.two_link import packed_arm
     arm = load_arm(TwoLinkParameters.paper("slender-rod"))
-    x0 = np.array([0.3, -0.2, 0.0, 0.0])
-    b = simulate_batch(arm, x0[None, :2], x0[None, 2:], 1e-3, dt=1e-3, method="euler", samples=2)
-    a = arm.forward_dynamics(x0[:2], x0[2:])  # Pinocchio's ABA, independent of the kernel
-    assert np.allclose(b.v[-1, 0], 1e-3 * a, rtol=1e-12, atol=0), (b.v[-1, 0], a)
+    q, v = np.array([[0.3, -0.2]]), np.array([[0.5, 1.0]])
+    a = batch_accelerations(packed_arm(arm), q, v)[0]
+    expected = arm.forward_dynamics(q[0], v[0])  # Pinocchio's ABA, independent of the kernel
+    assert np.allclose(a, expected, rtol=1e-12, atol=0), (a, expected)
     from twolink_pin.simulation.compiled import _cache
     print("CACHE", _cache.CACHE)
 """)

@@ -123,7 +123,9 @@ def _max_seconds_negative(tmp: Path):  # noqa: ANN202
     return _simulate(max_seconds=-1.0)
 
 
-@case("simulate/damping-1e300", 11, Accepted(_stopped), time_ceiling=60.0)
+# Damping of 1e300 makes a mode of 1e301 1/s: the work bound refuses the run before it
+# starts (it used to run until max_nfev stopped it), naming the limit that would allow it.
+@case("simulate/damping-1e300", 11, Refused(StateError, ("max_nfev", "fastest mode")), time_ceiling=60.0)
 def _huge_damping(tmp: Path):  # noqa: ANN202
     from twolink_pin import TwoLinkParameters, load_arm, simulate
 
