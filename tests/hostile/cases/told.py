@@ -178,10 +178,14 @@ for _name, (_args, _expected) in HORIZONS.items():
     case(f"told/lyapunov-horizon-{_name}", 36, Accepted(_equals(_expected)))(lambda tmp, a=_args: _horizon(a))
 
 
-def _log(tmp: Path) -> str:
+def _log(tmp: Path, gravity: float | None = None) -> str:
+    """A log of the paper's arm with springs and dampers (so that every estimate is
+    physical: a zero damping comes out slightly negative, rightly refused), recorded at
+    ``gravity`` (the paper's when None), the gravity the identification is told."""
     from twolink_pin import Spring, TwoLinkParameters, load_arm, simulate
 
-    arm = load_arm(TwoLinkParameters.paper(), springs=[Spring(40.0, 0.0), Spring(15.0, 0.0)])
+    arm = load_arm(TwoLinkParameters.paper(), springs=[Spring(40.0, 0.0), Spring(15.0, 0.0)], damping=[0.3, 0.2],
+                   gravity=gravity)
     simulate(arm, [0.4, 0.2], [0.0, 0.0], 6.0, samples=1201).save(tmp / "log.npz")
     return "log.npz"
 
@@ -190,7 +194,7 @@ def _log(tmp: Path) -> str:
       time_ceiling=180.0)
 def _no_horizon(tmp: Path) -> CliCall:
     return CliCall(("identify", "paper", _log(tmp), "--inertia", "source", "--noise", "0.05", "--tolerance", "0.01",
-                    "--out", "id.urdf"), ok=True, says=("no prediction horizon",))
+                    "--out", "id.urdf"), ok=True, says=("stays within 0.01 rad for 0 s of",))  # 0 s, never < 0
 
 
 # ---------------------------------------------------------------------- told: gravity of an identified URDF
@@ -198,7 +202,8 @@ for _g in ("paper", "3.71", "24.79"):
     def _gravity(tmp: Path, g: str = _g) -> CliCall:
         extra = () if g == "paper" else ("--gravity", g)
         shown = "9.8" if g == "paper" else g
-        return CliCall(("identify", "paper", _log(tmp), "--inertia", "source", "--holdout", "0", *extra,
+        log = _log(tmp, None if g == "paper" else float(g))
+        return CliCall(("identify", "paper", log, "--inertia", "source", "--holdout", "0", *extra,
                         "--out", "id.urdf"), ok=True, says=("carries no gravity", f"--gravity {shown}"))
 
     case(f"told/identified-urdf-gravity-{_g}", 36, produces=("log.npz", "id.urdf"), time_ceiling=180.0)(_gravity)
