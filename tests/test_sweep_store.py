@@ -96,6 +96,6 @@ def test_a_failed_creation_leaves_nothing_behind(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(store_module, "_initialise", broken)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(StoreError, match="disk full"):  # the OSError, named with the store
         SweepStore.create_or_open(tmp_path / "s.zarr", _study())
     assert list(tmp_path.iterdir()) == []

@@ -130,6 +130,7 @@ def test_example_robot_data_is_found_through_the_installed_package() -> None:
 def test_erd_ur5_loads_with_six_joints() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", URDFWarning)
+        warnings.filterwarnings("ignore", message=".*are not enforced", category=URDFWarning)  # told, tested elsewhere
         arm = load_arm("erd:ur5")
     assert arm.nv == 6 and arm.joint_names[0] == "shoulder_pan_joint"
     q = np.linspace(-1, 1, 6)

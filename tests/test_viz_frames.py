@@ -200,4 +200,4 @@ def test_markup_in_names_cannot_reach_the_html_parser(paper_arm, short_run, titl
     data = page.split('<script id="twolink-data" type="application/json">', 1)[1].split("</script>", 1)[0]
     assert "<" not in data and ">" not in data and "&" not in data
     assert json.loads(data)["title"] == title  # the text itself survives
-    assert page.count("<script") == 3  # the meshcat code, the data and the page's own script
+    assert page.count("<script") == 5  # the meshcat code, the data, and scene.js, plots.js and page.js

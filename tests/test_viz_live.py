@@ -149,7 +149,9 @@ def test_cli_view_html_and_live(arm, run, viewer, tmp_path, capsys):
 def test_cli_view_refuses_another_arms_run(run, tmp_path):
     saved = tmp_path / "run.npz"
     run.save(saved)
-    result = subprocess.run([sys.executable, "-m", "twolink_pin.cli", "view", str(saved), "--source", "erd:ur5",
+    # -W: ur5's load warning (its limits are not enforced) is told elsewhere; this is the error line alone
+    result = subprocess.run([sys.executable, "-W", "ignore::UserWarning", "-m", "twolink_pin.cli", "view", str(saved),
+                             "--source", "erd:ur5",
                              "--html", str(tmp_path / "x.html")],
                             capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == 1

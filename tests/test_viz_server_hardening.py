@@ -218,7 +218,7 @@ def test_ports_timeouts_and_urls_are_checked_before_anything_starts():
             check_port(bad)
     assert check_port(1) == 1 and check_port(np.int64(65535)) == 65535
     for bad in (math.nan, math.inf, -math.inf, 0.0, -1.0, "soon", None):
-        with pytest.raises(StateError, match=r"timeout must be (finite and > 0 s|a number s)"):
+        with pytest.raises(StateError, match=r"timeout must be (finite and > 0 s|finite s|a number \[s\])"):
             check_timeout(bad)
     assert check_timeout(None, none_ok=True) is None and check_timeout(np.float32(2.5)) == 2.5
     for bad in ("tcp://127.0.0.1:99999", "tcp://127.0.0.1:0", "tcp://127.0.0.1", "tcp://127.0.0.1:*",

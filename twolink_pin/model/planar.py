@@ -257,8 +257,11 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
         tau = rng.uniform(-1.0, 1.0, 2) * (1.0 + abs(c.g1) + abs(c.g2))
         for torque in (np.zeros(2), tau):
             reference: FloatArray = pin.aba(model, data, q, v, torque - k * (q - r) - d * v)
-            ours = accelerations(c, float(q[0]), float(q[1]), float(v[0]), float(v[1]), float(torque[0]),
-                                 float(torque[1]))
+            try:
+                ours = accelerations(c, float(q[0]), float(q[1]), float(v[0]), float(v[1]), float(torque[0]),
+                                     float(torque[1]))
+            except ZeroDivisionError:  # a singular mass matrix (a massless link): load_arm says so
+                return f"pinocchio: the planar two-link mass matrix is singular at q = {q.tolist()}"
             scale = float(np.max(np.abs(reference)))
             error = float(np.max(np.abs(np.array(ours) - reference))) / scale if scale > 0.0 else math.inf
             if not error <= PROOF_TOLERANCE:
