@@ -92,10 +92,11 @@ class MujocoRollout:
 
 
 #: Floating-point operations of one motion's RK4 step on the lanes, counted in
-#: ``two_link._rk4_lanes`` (an FMA counts 2): 4 stages of 213 (3 ``lane_sincos`` of 48,
-#: the general form's 44, the torque's 12, the angles' 5, the powers' 8), 24 for the
-#: stage states and 36 for the update.
-FLOPS_PER_RK4_STEP = 4 * (3 * 48 + 44 + 12 + 5 + 8) + 24 + 36
+#: ``two_link._step_lane`` with RK4's weights (an FMA counts 2): 4 stages of 213 (3
+#: ``lane_sincos`` of 48, the general form's 44, the torque's 12, the angles' 5, the
+#: powers' 8), 60 for the stage states (every weight of the lower triangle applied, zeros
+#: too) and 52 for the update (``q + h v`` and 4 weights on each of the 6 rows).
+FLOPS_PER_RK4_STEP = 4 * (3 * 48 + 44 + 12 + 5 + 8) + 60 + 52
 _CHAINS = 512  # independent FMA chains: 64 AVX-512 registers' worth, far past the latency
 
 

@@ -12,7 +12,10 @@ motion (the batch integrator carries the energy dissipated by damping [J] in it,
 ``None`` (no ledger).  A rate function ``rates(q, v) -> (a, p)`` gives the right-hand
 side; ``p`` is ``None`` when there is no ledger.
 
-Methods (global order of accuracy in brackets):
+Methods (global order of accuracy in brackets), each a
+:class:`~twolink_pin.simulation.tableaus.NystromRule` of
+:data:`~twolink_pin.simulation.tableaus.FIXED_STEP` (the compiled kernels take the same
+rules) stepped by :func:`nystrom_step`:
 
 - ``"rk4"``: the classical fourth-order Runge-Kutta method [4], 4 evaluations a step
   (what MuJoCo's ``RK4`` integrator does).
@@ -25,78 +28,64 @@ Methods (global order of accuracy in brackets):
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..tableaus import FIXED_STEP, NystromRule
 
 Array = np.ndarray
 Rates = Callable[[Array, Array], "tuple[Array, Array | None]"]
 State = tuple[Array, Array, "Array | None"]
 
 
-def _add(w: Array | None, h: float, p: Array | None) -> Array | None:
-    """``w + h p``: the ledger carried along (``None`` when there is none: then ``p`` is too)."""
-    return None if w is None or p is None else w + h * p
+def _combine(base: Array, terms: Iterable[tuple[float, Array | None]]) -> Array:
+    """``base + sum w x`` in order, over the terms whose weight is not zero."""
+    for weight, x in terms:
+        if weight != 0.0 and x is not None:
+            base = base + weight * x
+    return base
 
 
-def rk4_step(rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
-    """One classical Runge-Kutta step (order 4)."""
-    a1, p1 = rates(q, v)
-    q2 = q + (0.5 * h) * v
-    v2 = v + (0.5 * h) * a1
-    a2, p2 = rates(q2, v2)
-    q3 = q + (0.5 * h) * v2
-    v3 = v + (0.5 * h) * a2
-    a3, p3 = rates(q3, v3)
-    q4 = q + h * v3
-    v4 = v + h * a3
-    a4, p4 = rates(q4, v4)
-    sixth = h / 6.0
-    q_new = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-    v_new = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-    if w is None or p1 is None or p2 is None or p3 is None or p4 is None:  # rates give p whenever w is carried
-        w_new = None
-    else:
-        w_new = w + sixth * (p1 + 2.0 * (p2 + p3) + p4)
+def nystrom_step(rule: NystromRule, rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
+    """One step ``h`` [s] of ``rule`` (the equations of
+    :class:`~twolink_pin.simulation.tableaus.NystromRule`), sums in stage order."""
+    r = rule.scaled(h)
+    acc: list[Array] = []
+    power: list[Array | None] = []
+    for s in range(r.b.size):
+        q_s = _combine(q, [(r.c[s], v), *zip(r.a_bar[s, :s], acc)])
+        v_s = _combine(v, zip(r.a[s, :s], acc))
+        a_s, p_s = rates(q_s, v_s)
+        acc.append(a_s)
+        power.append(p_s)
+    q_new = _combine(q + h * v, zip(r.b_bar, acc))
+    v_new = _combine(v, zip(r.b, acc))
+    w_new = None if w is None else _combine(w, zip(r.b, power))
     return q_new, v_new, w_new
-
-
-def midpoint_step(rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
-    """One explicit midpoint step (order 2)."""
-    a1, _ = rates(q, v)
-    qm = q + (0.5 * h) * v
-    vm = v + (0.5 * h) * a1
-    am, pm = rates(qm, vm)
-    return q + h * vm, v + h * am, _add(w, h, pm)
-
-
-def euler_step(rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
-    """One explicit Euler step (order 1)."""
-    a, p = rates(q, v)
-    return q + h * v, v + h * a, _add(w, h, p)
-
-
-def semi_implicit_euler_step(rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
-    """One symplectic Euler step (order 1): ``v+ = v + h a(q, v)``, ``q+ = q + h v+``."""
-    a, p = rates(q, v)
-    v_new = v + h * a
-    return q + h * v_new, v_new, _add(w, h, p)
 
 
 @dataclass(frozen=True)
 class Integrator:
-    """A fixed-step method: its name, global order, evaluations per step and step function."""
+    """A fixed-step method: its name, rule, global order and evaluations per step."""
 
     name: str
-    order: int
-    evaluations: int
-    step: Callable[[Rates, Array, Array, Array | None, float], State]
+    rule: NystromRule
+
+    @property
+    def order(self) -> int:
+        """Global order of accuracy."""
+        return self.rule.order
+
+    @property
+    def evaluations(self) -> int:
+        """Evaluations of the rates per step (the rule's stages)."""
+        return int(self.rule.b.size)
+
+    def step(self, rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
+        """One step ``h`` [s] from ``(q, v, w)`` (:func:`nystrom_step`)."""
+        return nystrom_step(self.rule, rates, q, v, w, h)
 
 
-INTEGRATORS: dict[str, Integrator] = {
-    "rk4": Integrator("rk4", 4, 4, rk4_step),
-    "midpoint": Integrator("midpoint", 2, 2, midpoint_step),
-    "euler": Integrator("euler", 1, 1, euler_step),
-    "semi-implicit-euler": Integrator("semi-implicit-euler", 1, 1, semi_implicit_euler_step),
-}
+INTEGRATORS: dict[str, Integrator] = {name: Integrator(name, rule) for name, rule in FIXED_STEP.items()}

@@ -31,6 +31,7 @@ from .two_link import (
     energy_rows,
     integrate_batch,
     integrate_batch_parallel,
+    lane_weights,
 )
 
 __all__ = ["BATCH_METHODS", "BatchSamples", "batch_accelerations", "batch_energies", "integrate", "max_threads",
@@ -188,14 +189,15 @@ def integrate(
     elif observer.shape != (b, OBSERVER_COLUMNS) or observer.dtype != np.float64 or not observer.flags.c_contiguous:
         raise StateError(f"observer must be a C-ordered float64 array of shape ({b}, {OBSERVER_COLUMNS}) "
                          "(pack_observer)", name="observer", value=observer.shape)
-    run = (BATCH_METHODS[method], int(steps), int(stride), float(t_final), dissipating, bool(flips), bool(peaks))
+    weights = lane_weights(method, float(t_final) / int(steps))
+    run = (int(steps), int(stride), float(t_final), dissipating, bool(flips), bool(peaks))
     out = (q, v, energy, ledgers, finite)
     kernel = integrate_batch_parallel if threads > 1 and b > 1 else integrate_batch
     rows = b if rows is None else max(1, int(rows))
     with parallel_threads(threads) if kernel is integrate_batch_parallel else contextlib.nullcontext():
         for start in range(0, b, rows):
             stop = min(b, start + rows)
-            kernel(start, stop, c, run, q0, v0, torque, observer, out)
+            kernel(start, stop, c, weights, run, q0, v0, torque, observer, out)
             if done is not None:
                 done(stop - start)
     return BatchSamples(q, v, energy, ledgers[0], ledgers[1], finite)

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...model.parameters import TwoLinkParameters
 from ...model.planar import FIELDS, INDEX, PlanarTwoLink
+from ..tableaus import FIXED_STEP
 from ._cache import CACHE
 
 if TYPE_CHECKING:
@@ -328,7 +329,6 @@ def ode45_kernel(  # the tableau comes in as an argument: numba freezes globals 
 # cos on [-pi/4, pi/4] and the quadrant j mod 4 by selects.  Measured against libm
 # (tests/test_lane_trig.py): at most 2.5e-16 absolute (about 1 ulp of 1) for
 # |x| <= LANE_TRIG_BOUND; past it a caller must use libm (the reduction is not exact).
-# For the batch kernels on lanes (issue 23); not yet called by them.
 
 #: Largest |x| [rad] that :func:`lane_sincos` reduces exactly (2^29: |j| < 2^29 < 2^30).
 LANE_TRIG_BOUND = 536870912.0
@@ -379,11 +379,13 @@ def lane_sincos_array(x, sin_out, cos_out):  # noqa: ANN001, ANN201
 
 
 # ---------------------------------------------------------------------------------------
-# Fixed-step batch kernels: the methods of twolink_pin.simulation.batch.integrators, one motion's
-# whole integration at a time, with the sweeps' observers in the same loop.
+# Fixed-step batch kernels: the rules of twolink_pin.simulation.tableaus.FIXED_STEP (as
+# twolink_pin.simulation.batch.integrators steps them), LANES motions at a time, with the
+# sweeps' observers in the same loop.
 
-#: The fixed-step methods of the batch kernels (names of ``twolink_pin.simulation.batch.INTEGRATORS``).
-BATCH_METHODS = {"rk4": 0, "midpoint": 1, "euler": 2, "semi-implicit-euler": 3}
+#: The fixed-step methods of the batch kernels, by name (the rules the kernels take).
+BATCH_METHODS = FIXED_STEP
+
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def torque_acceleration(c: np.ndarray, q2: float, tau1: float, tau2: float) -> tuple[float, float]:
@@ -412,24 +414,6 @@ def accelerations(c, q, v, tau, out):  # noqa: ANN001, ANN201
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _rates(c, x, tau1, tau2, out):  # noqa: ANN001, ANN202
-    """``out = dx/dt`` under the torque: :func:`derivative` plus ``M^-1 tau`` (zero
-    without a torque: the kernels run one loop for both, as a branch in the loop costs
-    more than the few operations)."""
-    q2 = x[1]
-    derivative(c, x, out)
-    t1, t2 = torque_acceleration(c, q2, tau1, tau2)
-    out[2] += t1
-    out[3] += t2
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _power(d1, d2, x, tau1, tau2):  # noqa: ANN001, ANN202
-    """``(v^T D v, tau^T v)`` [W] at the state ``x``: the power damping takes out, the power the torque puts in."""
-    return d1 * (x[2] * x[2]) + d2 * (x[3] * x[3]), tau1 * x[2] + tau2 * x[3]
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def energies(c, q1, q2, v1, v2):  # noqa: ANN001, ANN201
     """Kinetic, gravity, spring and total energy [J] of one state (the equations of
     :mod:`twolink_pin.model.planar`, packed constants)."""
@@ -448,61 +432,6 @@ def energy_rows(c, q, v, out):  # noqa: ANN001, ANN201
     """:func:`energies` of the states ``q, v (b, 2)`` into ``out (4, b)`` [J]."""
     for i in range(q.shape[0]):
         out[0, i], out[1, i], out[2, i], out[3, i] = energies(c, q[i, 0], q[i, 1], v[i, 0], v[i, 1])
-
-
-# The steps: twolink_pin.simulation.batch.integrators on the state x = [q, v] (4,), stage by stage,
-# and on the ledger w = (dissipated, work) [J] (2,); k0..k3 and y (4,) are scratch.
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _stage_at(c, x, factor, k_from, y, d1, d2, tau1, tau2, k_out):  # noqa: ANN001, ANN202
-    """A later stage: ``y = x + factor k_from``, ``k_out = dx/dt(y)``; returns the powers at ``y``."""
-    for j in range(4):
-        y[j] = x[j] + factor * k_from[j]
-    _rates(c, y, tau1, tau2, k_out)
-    return _power(d1, d2, y, tau1, tau2)
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
-    half = 0.5 * h
-    _rates(c, x, tau1, tau2, k0)
-    p1, r1 = _power(d1, d2, x, tau1, tau2)
-    p2, r2 = _stage_at(c, x, half, k0, y, d1, d2, tau1, tau2, k1)
-    p3, r3 = _stage_at(c, x, half, k1, y, d1, d2, tau1, tau2, k2)
-    p4, r4 = _stage_at(c, x, h, k2, y, d1, d2, tau1, tau2, k3)
-    sixth = h / 6.0
-    for j in range(4):
-        x[j] = x[j] + sixth * (k0[j] + 2.0 * (k1[j] + k2[j]) + k3[j])
-    w[0] = w[0] + sixth * (p1 + 2.0 * (p2 + p3) + p4)
-    w[1] = w[1] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w):  # noqa: ANN001, ANN202
-    _rates(c, x, tau1, tau2, k0)
-    p, r = _stage_at(c, x, 0.5 * h, k0, y, d1, d2, tau1, tau2, k1)
-    for j in range(4):
-        x[j] = x[j] + h * k1[j]
-    w[0] = w[0] + h * p
-    w[1] = w[1] + h * r
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _euler(c, x, k0, h, d1, d2, tau1, tau2, w, semi_implicit):  # noqa: ANN001, ANN202
-    """Explicit Euler, or with ``semi_implicit`` (a constant at each call, so the branch
-    folds away) symplectic Euler: ``v`` first, ``q`` with the new ``v``."""
-    _rates(c, x, tau1, tau2, k0)
-    p, r = _power(d1, d2, x, tau1, tau2)
-    if semi_implicit:
-        x[2] = x[2] + h * k0[2]
-        x[3] = x[3] + h * k0[3]
-        x[0] = x[0] + h * x[2]
-        x[1] = x[1] + h * x[3]
-    else:
-        for j in range(4):
-            x[j] = x[j] + h * k0[j]
-    w[0] = w[0] + h * p
-    w[1] = w[1] + h * r
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
@@ -532,88 +461,48 @@ OBSERVER_LAYOUT = {"prev_t": _PREV_T, "prev_theta": _PREV_THETA, "prev_level": _
                    "peak_velocity": _PEAK}
 
 
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _observe(o, t, x, flips, peaks):  # noqa: ANN001, ANN202
-    """The step observer after a step that reached time ``t`` [s], on the motion's state
-    ``o`` (:data:`OBSERVER_COLUMNS`): the first time each link's absolute angle crosses
-    pi/2 + 2 pi n, by linear interpolation in time, and the peak ``|v|`` (NaN wins, as
-    in ``np.maximum``); the operations of ``twolink_pin.simulation.batch.observers.StepObserver``."""
-    if peaks:
-        for j in range(2):
-            speed = abs(x[2 + j])
-            if speed > o[_PEAK + j] or speed != speed:
-                o[_PEAK + j] = speed
-    if flips:
-        for j in range(2):
-            theta = x[0] if j == 0 else x[0] + x[1]
-            level = math.floor((theta - 0.5 * math.pi) / (2.0 * math.pi))
-            prev = o[_PREV_THETA + j]
-            n_prev = o[_PREV_LEVEL + j]
-            if level != n_prev and math.isnan(o[_FLIP + j]):
-                top = 0.5 * math.pi + 2.0 * math.pi * (n_prev + 1.0 if theta > prev else n_prev)
-                o[_FLIP + j] = o[_PREV_T] + (top - prev) / (theta - prev) * (t - o[_PREV_T])
-            o[_PREV_LEVEL + j] = level
-            o[_PREV_THETA + j] = theta
-        o[_PREV_T] = t
-
-
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy")
-def integrate_motion(i, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
-    """Motion ``i`` of :func:`integrate_batch_parallel`.
-
-    The loops hold only the motion's own small arrays (state, stages, ledger, observer
-    state) and one method each: a branch on the method, or a store to the output arrays,
-    inside the loop measured 2-3x slower."""
-    method, steps, stride, t_final, dissipating, flips, peaks = run
-    h = t_final / steps
-    x, y, w, o = np.empty(4), np.empty(4), np.zeros(2), np.zeros(OBSERVER_COLUMNS)
-    k0, k1, k2, k3 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    x[0], x[1], x[2], x[3] = q0[i, 0], q0[i, 1], v0[i, 0], v0[i, 1]
-    working = tau.shape[0] > 0
-    tau1, tau2 = (tau[i, 0], tau[i, 1]) if working else (0.0, 0.0)
-    d1, d2 = c[_D1], c[_D2]
-    observed = flips or peaks
-    if observed:
-        o[:] = observer[i]
-    _record(c, i, 0, x, w, out, dissipating, working)
-    for s in range(1, steps // stride + 1):
-        first, last = (s - 1) * stride + 1, s * stride + 1
-        if method == 0:
-            for n in range(first, last):
-                _rk4(c, x, k0, k1, k2, k3, y, h, d1, d2, tau1, tau2, w)
-                _observe(o, t_final * n / steps, x, flips, peaks)
-        elif method == 1:
-            for n in range(first, last):
-                _midpoint(c, x, k0, k1, y, h, d1, d2, tau1, tau2, w)
-                _observe(o, t_final * n / steps, x, flips, peaks)
-        elif method == 2:
-            for n in range(first, last):
-                _euler(c, x, k0, h, d1, d2, tau1, tau2, w, False)
-                _observe(o, t_final * n / steps, x, flips, peaks)
-        else:
-            for n in range(first, last):
-                _euler(c, x, k0, h, d1, d2, tau1, tau2, w, True)
-                _observe(o, t_final * n / steps, x, flips, peaks)
-        _record(c, i, s, x, w, out, dissipating, working)
-    if observed:
-        observer[i] = o
-
-
-#: Motions the RK4 kernel steps together in SIMD lanes (8 doubles: one AVX-512 register).
+#: Motions the batch kernels step together in SIMD lanes (8 doubles: one AVX-512 register).
 LANES = 8
 
 
+#: Most stages of a rule the lane kernel takes (RK4's 4).
+MAX_STAGES = 4
+
+
+def lane_weights(method: str, h: float) -> tuple[float, ...]:
+    """The weights of ``method``'s rule scaled by the step ``h`` [s] as the lane kernel
+    reads them, ``c (4), a_bar (6), a (6), b (4), b_bar (4)`` in one flat tuple (the lower
+    triangles row by row, zeros past the rule's stages; flat: a nested tuple does not
+    pass into numba's parallel loop)."""
+    rule = FIXED_STEP[method].scaled(h)
+    stages = rule.b.size
+    assert stages <= MAX_STAGES and rule.c[0] == 0.0, "the lane kernel takes explicit rules of at most 4 stages"
+    pad = MAX_STAGES - stages
+    a, a_bar = np.pad(rule.a, (0, pad)), np.pad(rule.a_bar, (0, pad))
+    rows, cols = np.tril_indices(MAX_STAGES, -1)
+
+    def floats(x: np.ndarray) -> tuple[float, ...]:
+        return tuple(float(v) for v in x)
+
+    return (floats(np.pad(rule.c, (0, pad))) + floats(a_bar[rows, cols]) + floats(a[rows, cols])
+            + floats(np.pad(rule.b, (0, pad))) + floats(np.pad(rule.b_bar, (0, pad))))
+
+
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _lane_rates(k, q1, q2, v1, v2, tau1, tau2):  # noqa: ANN001, ANN202
-    """``(q1'', q2'', wild)`` of one lane under its torque: :func:`_accelerations` with
-    :func:`lane_sincos`, plus ``M^-1 tau``; ``wild`` when an angle is past
-    :data:`LANE_TRIG_BOUND`."""
+def _lane_rates(k, q1, q2, v1, v2, tau1, tau2, libm):  # noqa: ANN001, ANN202
+    """``(q1'', q2'', damping power, torque power, wild)`` of one lane under its torque:
+    :func:`_accelerations` plus ``M^-1 tau``, and ``v^T D v``, ``tau^T v`` [W]; sin and cos
+    by :func:`lane_sincos`, or libm's with ``libm`` (a constant at each call, so the branch
+    folds away); ``wild`` when an angle is past :data:`LANE_TRIG_BOUND`."""
     s = k[4]
     t2 = s * q2
     x2, x12, x1 = t2 + k[3], q1 + t2 + k[8], q1 + k[6]
-    sin2, cos2 = lane_sincos(x2)
-    cos12 = lane_sincos(x12)[1]
-    cos1 = lane_sincos(x1)[1]
+    if libm:
+        sin2, cos2, cos12, cos1 = math.sin(x2), math.cos(x2), math.cos(x12), math.cos(x1)
+    else:
+        sin2, cos2 = lane_sincos(x2)
+        cos12 = lane_sincos(x12)[1]
+        cos1 = lane_sincos(x1)[1]
     a1, a2, m11, m12, det = _accelerations(k, q1, q2, v1, v2, cos2, sin2, cos12, cos1)
     u1, u2 = _solve(k, m11, m12, det, tau1, s * tau2)
     wild = (abs(x2) > LANE_TRIG_BOUND) | (abs(x12) > LANE_TRIG_BOUND) | (abs(x1) > LANE_TRIG_BOUND)
@@ -621,37 +510,62 @@ def _lane_rates(k, q1, q2, v1, v2, tau1, tau2):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _rk4_lanes(k, x, u, h, width):  # noqa: ANN001, ANN202
-    """One RK4 step (:func:`_rk4`'s stages) of the ``width`` lanes of ``x`` (rows q1, q2,
-    q1', q2', dissipated, work of LANES each, in place; ``u`` the torques' 2 rows);
-    returns whether an angle was past :data:`LANE_TRIG_BOUND`.  ``width`` is LANES but
-    known only at run time: LLVM unrolls a loop of a constant 8 before its vectoriser
-    sees it (measured: scalar code, 10x slower)."""
-    half, sixth = 0.5 * h, h / 6.0
+def _step_lane(k, w, h, x, u, lane, libm):  # noqa: ANN001, ANN202
+    """One step ``h`` [s] of a rule of at most 4 stages at ``lane`` of ``x`` (rows q1, q2,
+    q1', q2', dissipated, work of LANES each, in place; ``u`` the torques' 2 rows): the
+    equations of :class:`~twolink_pin.simulation.tableaus.NystromRule`, the sums in stage
+    order as :func:`twolink_pin.simulation.batch.integrators.nystrom_step` (their zero
+    weights included: ``x + 0 A`` is ``x``).  ``w = (c, a_bar, a, b, b_bar)`` scaled by
+    ``h`` (:func:`lane_weights`).  Returns whether an angle was past :data:`LANE_TRIG_BOUND`.
+
+    Always 4 stages: a rule of fewer (Euler, midpoint) has zero weights for the rest and
+    takes RK4's time (measured, B 2000: @@MEASURED@@).  One copy of this body per number of
+    stages (1, 2, 4) took the first compile from @@COMPILE@@; a loop over the lanes per
+    stage, the stages' rates in memory, was 1.35x slower for RK4."""
+    c, ab, a, b, bb = w
+    q1, q2, v1, v2 = x[lane], x[LANES + lane], x[2 * LANES + lane], x[3 * LANES + lane]
+    tau1, tau2 = u[lane], u[LANES + lane]
+    e1, e2, pe, re, we = _lane_rates(k, q1, q2, v1, v2, tau1, tau2, libm)  # c[0] = 0 (lane_weights)
+    f1, f2, pf, rf, wf = _lane_rates(k, q1 + c[1] * v1 + ab[0] * e1, q2 + c[1] * v2 + ab[0] * e2,
+                                     v1 + a[0] * e1, v2 + a[0] * e2, tau1, tau2, libm)
+    g1, g2, pg, rg, wg = _lane_rates(k, q1 + c[2] * v1 + ab[1] * e1 + ab[2] * f1,
+                                     q2 + c[2] * v2 + ab[1] * e2 + ab[2] * f2,
+                                     v1 + a[1] * e1 + a[2] * f1, v2 + a[1] * e2 + a[2] * f2, tau1, tau2, libm)
+    j1, j2, pj, rj, wj = _lane_rates(k, q1 + c[3] * v1 + ab[3] * e1 + ab[4] * f1 + ab[5] * g1,
+                                     q2 + c[3] * v2 + ab[3] * e2 + ab[4] * f2 + ab[5] * g2,
+                                     v1 + a[3] * e1 + a[4] * f1 + a[5] * g1,
+                                     v2 + a[3] * e2 + a[4] * f2 + a[5] * g2, tau1, tau2, libm)
+    x[lane] = q1 + h * v1 + bb[0] * e1 + bb[1] * f1 + bb[2] * g1 + bb[3] * j1
+    x[LANES + lane] = q2 + h * v2 + bb[0] * e2 + bb[1] * f2 + bb[2] * g2 + bb[3] * j2
+    x[2 * LANES + lane] = v1 + b[0] * e1 + b[1] * f1 + b[2] * g1 + b[3] * j1
+    x[3 * LANES + lane] = v2 + b[0] * e2 + b[1] * f2 + b[2] * g2 + b[3] * j2
+    x[4 * LANES + lane] = x[4 * LANES + lane] + b[0] * pe + b[1] * pf + b[2] * pg + b[3] * pj
+    x[5 * LANES + lane] = x[5 * LANES + lane] + b[0] * re + b[1] * rf + b[2] * rg + b[3] * rj
+    return we | wf | wg | wj
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _step_lanes(k, w, h, x, u, width, libm):  # noqa: ANN001, ANN202
+    """:func:`_step_lane` on the ``width`` lanes: one loop over the lanes that LLVM
+    vectorises.  ``width`` is LANES but known only at run time: LLVM unrolls a loop of a
+    constant 8 before its vectoriser sees it (measured: scalar code, 10x slower)."""
     wild = False
-    for lane in range(width):
-        q1, q2, v1, v2 = x[lane], x[LANES + lane], x[2 * LANES + lane], x[3 * LANES + lane]
-        tau1, tau2 = u[lane], u[LANES + lane]
-        a1, a2, p1, r1, w1 = _lane_rates(k, q1, q2, v1, v2, tau1, tau2)
-        b3, b4 = v1 + half * a1, v2 + half * a2
-        b1, b2, p2, r2, w2 = _lane_rates(k, q1 + half * v1, q2 + half * v2, b3, b4, tau1, tau2)
-        c3, c4 = v1 + half * b1, v2 + half * b2
-        c1, c2, p3, r3, w3 = _lane_rates(k, q1 + half * b3, q2 + half * b4, c3, c4, tau1, tau2)
-        d3, d4 = v1 + h * c1, v2 + h * c2
-        d1, d2, p4, r4, w4 = _lane_rates(k, q1 + h * c3, q2 + h * c4, d3, d4, tau1, tau2)
-        x[lane] = q1 + sixth * (v1 + 2.0 * (b3 + c3) + d3)
-        x[LANES + lane] = q2 + sixth * (v2 + 2.0 * (b4 + c4) + d4)
-        x[2 * LANES + lane] = v1 + sixth * (a1 + 2.0 * (b1 + c1) + d1)
-        x[3 * LANES + lane] = v2 + sixth * (a2 + 2.0 * (b2 + c2) + d2)
-        x[4 * LANES + lane] = x[4 * LANES + lane] + sixth * (p1 + 2.0 * (p2 + p3) + p4)
-        x[5 * LANES + lane] = x[5 * LANES + lane] + sixth * (r1 + 2.0 * (r2 + r3) + r4)
-        wild = wild | w1 | w2 | w3 | w4
+    if libm:
+        for lane in range(width):
+            _step_lane(k, w, h, x, u, lane, True)
+    else:
+        for lane in range(width):
+            wild |= _step_lane(k, w, h, x, u, lane, False)
     return wild
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
 def _observe_lanes(o, t, x, flips, peaks, width):  # noqa: ANN001, ANN202
-    """:func:`_observe` on the lanes (``o``: :data:`OBSERVER_COLUMNS` rows of LANES), as selects."""
+    """The step observer after a step that reached time ``t`` [s], on the lanes' observer
+    state ``o`` (:data:`OBSERVER_COLUMNS` rows of LANES), as selects: the first time each
+    link's absolute angle crosses pi/2 + 2 pi n, by linear interpolation in time, and the
+    peak ``|v|`` (NaN wins, as in ``np.maximum``); the operations of
+    ``twolink_pin.simulation.batch.observers.StepObserver``."""
     if peaks:
         for lane in range(width):
             for j in range(2):
@@ -686,17 +600,18 @@ def _record_lanes(c, first, n, s, x, out, dissipating, working):  # noqa: ANN001
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
-def integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
-    """RK4 of motions ``first .. min(stop, first + LANES) - 1`` (see
-    :func:`integrate_batch_parallel`) in SIMD lanes, :func:`lane_sincos` for sin and cos;
-    spare lanes repeat the last motion, their results dropped.  Returns False, the
-    observer untouched, when an angle passed :data:`LANE_TRIG_BOUND` (the caller then
-    runs the motions alone, on libm).  Fused multiply-adds allowed (``contract``),
-    nothing else of fastmath: NaN and infinity keep their meaning."""
-    _method, steps, stride, t_final, dissipating, flips, peaks = run
-    width = int(stride > 0) * LANES  # LANES, not a constant to LLVM (see _rk4_lanes)
+def integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, libm):  # noqa: ANN001, ANN201
+    """Motions ``first .. min(stop, first + LANES) - 1`` (see
+    :func:`integrate_batch_parallel`) in SIMD lanes, :func:`lane_sincos` for sin and cos
+    (libm's with ``libm``); spare lanes repeat the last motion, their results dropped.
+    Returns False, the observer untouched, when an angle passed :data:`LANE_TRIG_BOUND`
+    (the caller then runs the block again with ``libm``).  Fused multiply-adds allowed
+    (``contract``), nothing else of fastmath: NaN and infinity keep their meaning."""
+    steps, stride, t_final, dissipating, flips, peaks = run
+    width = int(stride > 0) * LANES  # LANES, not a constant to LLVM (see _step_lanes)
     h = t_final / steps
     k = (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15])
+    w = (weights[0:4], weights[4:10], weights[10:16], weights[16:20], weights[20:24])
     n = min(LANES, stop - first)
     x, u, o = np.zeros(6 * LANES), np.zeros(2 * LANES), np.zeros(OBSERVER_COLUMNS * LANES)
     working = tau.shape[0] > 0
@@ -712,7 +627,7 @@ def integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):  # noq
     _record_lanes(c, first, n, 0, x, out, dissipating, working)
     for s in range(1, steps // stride + 1):
         for step in range((s - 1) * stride + 1, s * stride + 1):
-            if _rk4_lanes(k, x, u, h, width):
+            if _step_lanes(k, w, h, x, u, width, libm) and not libm:
                 return False
             if observed:
                 _observe_lanes(o, t_final * step / steps, x, flips, peaks, width)
@@ -725,49 +640,40 @@ def integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):  # noq
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
-def _block_or_alone(first, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN202
-    """:func:`integrate_rk4_lanes`, or where it met an angle past its sin and cos's
-    range, each motion of the block alone (:func:`integrate_motion`, libm; it rewrites
-    every sample from the first)."""
-    if not integrate_rk4_lanes(first, stop, c, run, q0, v0, tau, observer, out):
+def _block(first, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN202
+    """:func:`integrate_lanes`, or where it met an angle past its sin and cos's range, the
+    block again on libm's (it rewrites every sample from the first)."""
+    if not integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, False):
         for i in range(first, min(stop, first + LANES)):
             out[4][i] = True
-            integrate_motion(i, c, run, q0, v0, tau, observer, out)
+        integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, True)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
-def integrate_batch(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+def integrate_batch(start, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` on the calling thread (see :func:`integrate_batch_parallel`)."""
-    if run[0] == 0:  # RK4: LANES motions at a time
-        for first in range(start, stop, LANES):
-            _block_or_alone(first, stop, c, run, q0, v0, tau, observer, out)
-    else:
-        for i in range(start, stop):
-            integrate_motion(i, c, run, q0, v0, tau, observer, out)
+    for first in range(start, stop, LANES):
+        _block(first, stop, c, weights, run, q0, v0, tau, observer, out)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", parallel=True)
-def integrate_batch_parallel(start, stop, c, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+def integrate_batch_parallel(start, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
     """Motions ``start .. stop - 1`` of a batch, each integrated whole, in parallel over
-    motions (RK4: over blocks of :data:`LANES` motions, :func:`integrate_rk4_lanes`).
+    blocks of :data:`LANES` motions (:func:`integrate_lanes`).
 
-    ``c``: :func:`packed_parameters`; ``run = (method, steps, stride, t_final,
-    dissipating, flips, peaks)``: the method (:data:`BATCH_METHODS`), ``steps`` steps of
+    ``c``: :func:`packed_parameters`; ``weights``: the method's rule (:func:`lane_weights`);
+    ``run = (steps, stride, t_final, dissipating, flips, peaks)``: ``steps`` steps of
     ``t_final / steps`` [s] to ``t_final``, a sample every ``stride`` steps, and whether
-    to write the dissipated energy and run the flip and peak observers.  Arrays (B motions, S
-    samples): ``q0, v0 (B, 2)`` [rad, rad/s]; ``tau (B, 2)`` [N m] or ``(0, 2)`` (no
-    torque); ``observer (B, 9)`` (:data:`OBSERVER_COLUMNS`), read and updated in place as
-    the NumPy step observer does, when ``flips`` or ``peaks``; ``out = (q, v (S, B, 2),
+    to write the dissipated energy and run the flip and peak observers.  Arrays (B
+    motions, S samples): ``q0, v0 (B, 2)`` [rad, rad/s]; ``tau (B, 2)`` [N m] or ``(0, 2)``
+    (no torque); ``observer (B, 9)`` (:data:`OBSERVER_COLUMNS`), read and updated in place
+    as the NumPy step observer does, when ``flips`` or ``peaks``; ``out = (q, v (S, B, 2),
     energy (4, S, B)`` kinetic, gravity, spring, total [J], ``ledger (2, S, B)``
     dissipated [J] (written when ``dissipating``) and work [J] (written with a torque),
     ``finite (B,)``), cleared when a sample is non-finite.
     """
-    if run[0] == 0:  # RK4: blocks of LANES motions in parallel
-        for block in numba.prange((stop - start + LANES - 1) // LANES):
-            _block_or_alone(start + block * LANES, stop, c, run, q0, v0, tau, observer, out)
-    else:
-        for i in numba.prange(start, stop):
-            integrate_motion(i, c, run, q0, v0, tau, observer, out)
+    for block in numba.prange((stop - start + LANES - 1) // LANES):
+        _block(start + block * LANES, stop, c, weights, run, q0, v0, tau, observer, out)
 
 
 # ---------------------------------------------------------------------------------------
