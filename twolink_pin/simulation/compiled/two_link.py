@@ -519,9 +519,12 @@ def _step_lane(k, w, h, x, u, lane, libm):  # noqa: ANN001, ANN202
     ``h`` (:func:`lane_weights`).  Returns whether an angle was past :data:`LANE_TRIG_BOUND`.
 
     Always 4 stages: a rule of fewer (Euler, midpoint) has zero weights for the rest and
-    takes RK4's time (measured, B 2000: @@MEASURED@@).  One copy of this body per number of
-    stages (1, 2, 4) took the first compile from @@COMPILE@@; a loop over the lanes per
-    stage, the stages' rates in memory, was 1.35x slower for RK4."""
+    takes RK4's time.  Measured in one run (B 2000, 1 ms, 1000 steps, one thread, ns per
+    motion-step): 35 for every method, against the hand-written kernels' 34 (RK4 on lanes),
+    144 (midpoint), 72 (Euler), 80 (symplectic Euler; one motion at a time, libm).  A copy
+    of this body per number of stages (1, 2, 4) took 204 s to compile the step alone; a
+    loop over the lanes per stage, the stages' rates in memory, 7 s but 1.35x the time for
+    RK4."""
     c, ab, a, b, bb = w
     q1, q2, v1, v2 = x[lane], x[LANES + lane], x[2 * LANES + lane], x[3 * LANES + lane]
     tau1, tau2 = u[lane], u[LANES + lane]
@@ -544,19 +547,6 @@ def _step_lane(k, w, h, x, u, lane, libm):  # noqa: ANN001, ANN202
     return we | wf | wg | wj
 
 
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
-def _step_lanes(k, w, h, x, u, width, libm):  # noqa: ANN001, ANN202
-    """:func:`_step_lane` on the ``width`` lanes: one loop over the lanes that LLVM
-    vectorises.  ``width`` is LANES but known only at run time: LLVM unrolls a loop of a
-    constant 8 before its vectoriser sees it (measured: scalar code, 10x slower)."""
-    wild = False
-    if libm:
-        for lane in range(width):
-            _step_lane(k, w, h, x, u, lane, True)
-    else:
-        for lane in range(width):
-            wild |= _step_lane(k, w, h, x, u, lane, False)
-    return wild
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
@@ -599,16 +589,18 @@ def _record_lanes(c, first, n, s, x, out, dissipating, working):  # noqa: ANN001
         _record(c, first + lane, s, y, w, out, dissipating, working)
 
 
-@numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
-def integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, libm):  # noqa: ANN001, ANN201
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
+def _lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, libm):  # noqa: ANN001, ANN202
     """Motions ``first .. min(stop, first + LANES) - 1`` (see
     :func:`integrate_batch_parallel`) in SIMD lanes, :func:`lane_sincos` for sin and cos
     (libm's with ``libm``); spare lanes repeat the last motion, their results dropped.
     Returns False, the observer untouched, when an angle passed :data:`LANE_TRIG_BOUND`
-    (the caller then runs the block again with ``libm``).  Fused multiply-adds allowed
+    (the caller then runs the block again on libm, :func:`integrate_lanes_libm`).  Fused multiply-adds allowed
     (``contract``), nothing else of fastmath: NaN and infinity keep their meaning."""
     steps, stride, t_final, dissipating, flips, peaks = run
-    width = int(stride > 0) * LANES  # LANES, not a constant to LLVM (see _step_lanes)
+    # LANES, but not a constant to LLVM: it unrolls a loop of a constant 8 before its
+    # vectoriser sees it (measured: scalar code, 10x slower)
+    width = int(stride > 0) * LANES
     h = t_final / steps
     k = (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15])
     w = (weights[0:4], weights[4:10], weights[10:16], weights[16:20], weights[20:24])
@@ -627,7 +619,10 @@ def integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, li
     _record_lanes(c, first, n, 0, x, out, dissipating, working)
     for s in range(1, steps // stride + 1):
         for step in range((s - 1) * stride + 1, s * stride + 1):
-            if _step_lanes(k, w, h, x, u, width, libm) and not libm:
+            wild = False
+            for lane in range(width):  # one loop that LLVM vectorises
+                wild |= _step_lane(k, w, h, x, u, lane, libm)
+            if wild and not libm:
                 return False
             if observed:
                 _observe_lanes(o, t_final * step / steps, x, flips, peaks, width)
@@ -639,14 +634,27 @@ def integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, li
     return True
 
 
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
+def integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """:func:`_lanes` with :func:`lane_sincos`: False when an angle passed its range."""
+    return _lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, False)
+
+
+@numba.njit(cache=CACHE, nogil=True, error_model="numpy", fastmath={"contract"})
+def integrate_lanes_libm(first, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN201
+    """:func:`_lanes` with libm's sin and cos (a function of its own: in one function with
+    :func:`integrate_lanes`, the first compile took several times as long)."""
+    return _lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, True)
+
+
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def _block(first, stop, c, weights, run, q0, v0, tau, observer, out):  # noqa: ANN001, ANN202
     """:func:`integrate_lanes`, or where it met an angle past its sin and cos's range, the
     block again on libm's (it rewrites every sample from the first)."""
-    if not integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, False):
+    if not integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out):
         for i in range(first, min(stop, first + LANES)):
             out[4][i] = True
-        integrate_lanes(first, stop, c, weights, run, q0, v0, tau, observer, out, True)
+        integrate_lanes_libm(first, stop, c, weights, run, q0, v0, tau, observer, out)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
