@@ -11,6 +11,15 @@ before any speed is reported.  The compiled RK4 runs on SIMD lanes with its own 
 and cos (1 ulp of libm's): the motions are chaotic, so a few cells' first flips move
 by more than a step; the maps agree when at most MAX_DISAGREEING of the cells differ
 (:func:`disagreeing_fraction`).
+
+Where the time goes, per backend: the chunks' compute as each task timed it on its
+worker, the store writes, the per-chunk overhead (worker time not spent computing a
+chunk over the time computing it, :attr:`~twolink_pin.sweep.SweepReport.overhead_fraction`:
+Dask's scheduling and transfers, the stores, workers idle at the end) with its verdict
+against :data:`MAX_OVERHEAD`, and the rest of the end-to-end time (cluster start and
+stop, the store's creation).  Both backends run the same study (the same chunks); each
+on the local cluster ``run_study`` gives it (the compiled kernels on workers in this
+process, the closed form on worker processes).
 """
 
 from __future__ import annotations
@@ -25,12 +34,15 @@ import numpy as np
 
 from twolink_pin import TwoLinkParameters, load_arm
 from twolink_pin.sweep import SweepStore, grid_study, run_study
+from twolink_pin.sweep.runner import releases_gil
 
 from .sweep_overhead import Q1_RANGE, Q2_RANGE  # [rad]: the map of docs/flip_map_paper.png
 
 T_FINAL, DT, WORKERS = 10.0, 0.01, 2
 #: Largest fraction of cells whose first flips may disagree (:func:`disagreeing_fraction`).
 MAX_DISAGREEING = 0.02
+#: Goal for Dask's per-chunk overhead, as a fraction of a chunk's compute (issue 23).
+MAX_OVERHEAD = 0.10
 
 
 def disagreeing_fraction(a: np.ndarray, b: np.ndarray, dt: float) -> float:
@@ -52,6 +64,7 @@ def run(*, quick: bool) -> dict[str, Any]:
     seconds: dict[str, float] = {}
     compute: dict[str, float] = {}
     maps: dict[str, np.ndarray] = {}
+    chunks: dict[str, dict[str, Any]] = {}
     try:
         for backend in ("compiled", "closed-form"):
             study = grid_study(arm, axes, t_final=T_FINAL, dt=DT, keep=["flip_time"], backend=backend)
@@ -60,6 +73,12 @@ def run(*, quick: bool) -> dict[str, Any]:
             report = run_study(study, path, workers=WORKERS)
             seconds[backend] = time.perf_counter() - start
             compute[backend] = report.seconds
+            overhead = report.overhead_fraction
+            chunks[backend] = {
+                "chunks": report.chunks_computed, "points": int(np.prod(study.chunk)), "threads": report.threads,
+                "in_process": releases_gil(study), "compute_seconds": report.compute_seconds,
+                "store_seconds": report.store_seconds, "outside_seconds": seconds[backend] - report.seconds,
+                "overhead_fraction": overhead, "overhead_met": None if overhead is None else overhead <= MAX_OVERHEAD}
             maps[backend] = SweepStore.open(path).read("flip_time")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -67,7 +86,8 @@ def run(*, quick: bool) -> dict[str, Any]:
     fraction = disagreeing_fraction(a, b, DT)
     agree = fraction <= MAX_DISAGREEING
     return {"grid": [n, n], "t_final": T_FINAL, "dt": DT, "workers": WORKERS, "seconds": seconds,
-            "compute_seconds": compute, "disagreeing_fraction": fraction,
+            "compute_seconds": compute, "disagreeing_fraction": fraction, "chunks": chunks,
+            "max_overhead": MAX_OVERHEAD,
             "compute_speedup": compute["closed-form"] / compute["compiled"] if agree else None,
             "motion_steps": n * n * round(T_FINAL / DT), "maps_agree": agree,
             "speedup": seconds["closed-form"] / seconds["compiled"] if agree else None}

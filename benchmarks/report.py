@@ -135,6 +135,17 @@ def markdown(results: dict[str, Any]) -> str:
             out.append(f"| {backend} | {secs:.3g} | {fm['motion_steps'] / secs / 1e6:.3g} | {row_cells} |")
         out += ["", f"Maps agree: {'yes' if fm['maps_agree'] else '**no**'} ({100 * fm['disagreeing_fraction']:.2g} % "
                 "of the cells' first flips more than a step apart or in one map only)."]
+        if fm.get("chunks"):
+            out += ["", f"Per chunk (goal: Dask's overhead <= {100 * fm['max_overhead']:.0f} % of a chunk's compute):",
+                    "", "| backend | workers | chunks x points | compute, summed over chunks [s] | store writes [s] | "
+                    "overhead per chunk / its compute | met | outside the compute (cluster start, stop) [s] |",
+                    "| --- | --- | ---: | ---: | ---: | ---: | :---: | ---: |"]
+            for backend, c in fm["chunks"].items():
+                kind = "in this process" if c["in_process"] else "processes"
+                met = {True: "yes", False: "**no**", None: "—"}[c["overhead_met"]]
+                out.append(f"| {backend} | {c['threads']} {kind} | {c['chunks']} x {c['points']} | "
+                           f"{c['compute_seconds']:.3g} | {c['store_seconds']:.3g} | "
+                           f"{100 * c['overhead_fraction']:.2g} % | {met} | {c['outside_seconds']:.3g} |")
     if "urdf_fast_path" in sec:
         uf = sec["urdf_fast_path"]
         out += ["", "## 7. The paper's arm from its URDF against the same arm built from TwoLinkParameters", "",

@@ -136,10 +136,9 @@ def targets(sections: dict[str, Any]) -> list[dict[str, Any]]:
             context = (f"The compute alone (chunks handed out to chunks stored) took {compute['compiled']:.3g} s "
                        f"against {compute['closed-form']:.3g} s ({fm['compute_speedup']:.3g}x): "
                        f"{per_worker['compiled']:.3g} against {per_worker['closed-form']:.3g} M motion-steps/s a "
-                       "worker, with the flip observer in the loop. The per-stage closed form over chunks of 4096 "
-                       "motions pays the Python integrator's array operations each stage; the whole-motion "
-                       "kernel's lead over it is what bounds the ratio, and cluster start, stop and stores add "
-                       "the rest.")
+                       "worker, with the flip observer in the loop. The per-stage closed form pays the Python "
+                       "integrator's array operations each stage; the whole-motion kernel's lead over it is what "
+                       "bounds the ratio, and cluster start, stop and stores add the rest.")
         else:
             context = "The maps were not measured or did not agree."
         entry["why"] = _why_short(entry, context)

@@ -83,7 +83,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="sample times of each motion for energy_drift (default 11)")
     run.add_argument("--q0", metavar="A,B", help="initial angles [rad] of the joints not swept (default 0)")
     run.add_argument("--v0", metavar="A,B", help="initial velocities [rad/s] of the joints not swept (default 0)")
-    run.add_argument("--chunk", type=int, default=4096, metavar="POINTS", help="points per task (default 4096)")
+    run.add_argument("--chunk", type=int, default=None, metavar="POINTS",
+                     help="points per task (default: 2^23 motion-steps a task, 8192 points of 1000 steps)")
     run.add_argument("--max-points", type=int, default=None, metavar="N",
                      help="refuse a study of more points (motions) than N (default 4194304, a 2048 x 2048 map; "
                           "100000 rows of a --points file)")

@@ -1,9 +1,13 @@
 """Running a study on ``dask.distributed``: one task per chunk, results stored as they
 arrive.
 
-By default the run starts an embedded :class:`distributed.LocalCluster` on 127.0.0.1
-(one single-threaded worker process per core) and closes it at the end; given a
-scheduler address it runs on that cluster unchanged.  Workers only compute: they get
+By default the run starts an embedded :class:`distributed.LocalCluster` of one
+single-threaded worker per core and closes it at the end: workers in this process when
+the study runs on the compiled kernels (they release the GIL, so the workers compute in
+parallel, with no worker processes to start, no library to import in them and no results
+to pickle; measured 0.1 s against 4-8 s for a two-worker cluster), else one worker
+process each on 127.0.0.1 (the per-stage closed form and Pinocchio hold the GIL).  Given
+a scheduler address it runs on that cluster unchanged.  Workers only compute: they get
 the study's JSON description and a chunk index and return the chunk's arrays, so they
 need no access to the store.  The client writes each chunk, then its completion record,
 as soon as it arrives; a worker lost mid-study makes the scheduler run its chunks again
@@ -51,6 +55,10 @@ class SweepReport:
         workers: Workers the cluster had when the run started (0 if none was needed).
         repaired: Chunks recorded as done that failed their checksum (or could not be
             read) and were recomputed by this run, with why, in C order.
+        threads: Worker threads the cluster had when the run started (chunks run at once).
+        compute_seconds: The chunks' computing, summed over the chunks [s] (each timed
+            by the task on its worker).
+        store_seconds: Writing the chunks into the store, summed over the chunks [s].
     """
 
     store: Path
@@ -62,25 +70,41 @@ class SweepReport:
     seconds: float
     workers: int
     repaired: tuple[tuple[tuple[int, ...], str], ...] = ()
+    threads: int = 0
+    compute_seconds: float = 0.0
+    store_seconds: float = 0.0
 
     @property
     def motion_steps_per_second(self) -> float:
         """Motions x integration steps per wall second (0 when nothing ran)."""
         return self.points_computed * self.steps / self.seconds if self.seconds > 0 and self.points_computed else 0.0
 
+    @property
+    def overhead_fraction(self) -> float | None:
+        """Worker time not spent computing chunks over the time spent computing them,
+        ``(threads x seconds - compute_seconds) / compute_seconds``: Dask's scheduling
+        and transfers, the stores and workers idle at the end, as a fraction of a chunk's
+        compute (``None`` when nothing was computed)."""
+        if self.compute_seconds <= 0:
+            return None
+        return (self.threads * self.seconds - self.compute_seconds) / self.compute_seconds
+
 
 _STUDIES: dict[str, Study] = {}
 
 
-def run_chunk_task(description: dict[str, Any], index: tuple[int, ...]) -> dict[str, np.ndarray]:
-    """The task a worker runs: chunk ``index`` of the study ``description``."""
+def run_chunk_task(description: dict[str, Any], index: tuple[int, ...]) -> tuple[dict[str, np.ndarray], float]:
+    """The task a worker runs: chunk ``index`` of the study ``description``, and the
+    seconds its computing took (timed on the worker, Dask's handling excluded)."""
     study = _STUDIES.get(description.get("_id", ""))
     if study is None:
         body = {k: v for k, v in description.items() if k != "_id"}
         study = Study.from_description(body)
         _STUDIES.clear()
         _STUDIES[description.get("_id", "")] = study
-    return compute_chunk(study, index, threads=1)
+    start = time.perf_counter()
+    arrays = compute_chunk(study, index, threads=1)
+    return arrays, time.perf_counter() - start
 
 
 def _warm_up() -> None:
@@ -100,14 +124,25 @@ def _distributed() -> Any:
     return distributed
 
 
-def _local_cluster(workers: int | None) -> Any:
+def releases_gil(study: Study) -> bool:
+    """Whether ``study`` runs on the compiled kernels (``nogil``), so that workers may be
+    threads of this process: backend ``"compiled"``, or ``"auto"`` where it picks them."""
+    from ..simulation.batch.backends import compiled_supports
+
+    return study.backend == "compiled" or (
+        study.backend == "auto" and compiled_supports(study.base_arm(), study.method, None, 1) is None)
+
+
+def _local_cluster(workers: int | None, *, in_process: bool) -> Any:
     LocalCluster = _distributed().LocalCluster  # noqa: N806 (a class)
 
     n = int(workers) if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise ClusterError(f"workers must be >= 1, got {workers!r}")
+    # in this process Dask talks to its workers in memory (inproc://), reachable from nowhere else
+    where = {"processes": False} if in_process else {"processes": True, "host": "127.0.0.1"}
     return LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+        n_workers=n, threads_per_worker=1, **where,
         dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,  # status page on a free local port
     )
 
@@ -213,7 +248,7 @@ def run_study(
     cluster = None
     try:
         if scheduler is None:
-            cluster = _local_cluster(workers)
+            cluster = _local_cluster(workers, in_process=releases_gil(study))
             client = Client(cluster)
         else:
             client = remote if remote is not None else reach(scheduler)
@@ -224,7 +259,9 @@ def run_study(
                 raise ClusterError(
                     f"the Dask scheduler at {client.scheduler.address} has no workers after {connect_timeout:g} s"
                 ) from err
-            n_workers = len(client.scheduler_info().get("workers", {}))
+            workers_info = client.scheduler_info().get("workers", {})
+            n_workers = len(workers_info)
+            n_threads = sum(int(w.get("nthreads", 1)) for w in workers_info.values())
             description = {**study.description(), "_id": study.study_id}
             # import the library on every worker now: part of starting, not of computing
             client.run(_warm_up)
@@ -236,17 +273,21 @@ def run_study(
                 futures[future] = index
             done = skipped
             points = 0
+            compute_seconds = store_seconds = 0.0
             try:
-                for future in as_completed(futures):
-                    index = futures[future]
+                for future in as_completed(list(futures)):
+                    index = futures.pop(future)  # dropped once stored: Dask frees its result
                     try:
-                        arrays = future.result()
+                        arrays, task_seconds = future.result()
                     except TwoLinkError:
                         raise
                     except Exception as err:
                         name = type(err).__name__
                         raise ClusterError(f"chunk {index} failed on the cluster ({name}: {err})") from err
+                    compute_seconds += task_seconds
+                    written = time.perf_counter()
                     sweep_store.write_chunk(index, arrays)
+                    store_seconds += time.perf_counter() - written
                     points += int(np.prod([s.stop - s.start for s in study.region(index)]))
                     done += 1
                     if progress is not None:
@@ -262,4 +303,4 @@ def run_study(
         if cluster is not None:
             cluster.close()
     return SweepReport(sweep_store.path, total, skipped, len(pending), points, study.steps, seconds, n_workers,
-                       repaired)
+                       repaired, n_threads, compute_seconds, store_seconds)

@@ -35,7 +35,27 @@ from .grid import (
 from .quantities import check_keep
 
 FORMAT = "twolink-sweep/1"
-DEFAULT_CHUNK_POINTS = 4096
+
+#: Motion-steps a chunk (one Dask task) aims at by default: about 0.4 s on the compiled
+#: kernel on one core (42-48 ns a motion-step measured with the flip observer), so a
+#: chunk's fixed cost (a few ms of Dask's task handling and the chunk's store writes,
+#: about 12 ms of simulate_batch's time-step check) stays a few per cent of its compute
+#: (benchmarks/flip_map.py measures the fraction); a 512 x 512 map of 1000 steps still
+#: splits into 32 chunks, so every worker of a small cluster stays busy to the end.
+CHUNK_MOTION_STEPS = 2**23
+#: Bytes a chunk's arrays may take by default (:func:`default_chunk_points`): with the
+#: library's own working arrays (bounded by simulate_batch's chunking) and the imports,
+#: a worker's memory stays near that of one simulate_batch call of this size.
+CHUNK_BYTES = 2**26
+
+
+def default_chunk_points(steps: float, samples: int, nv: int) -> int:
+    """Points of a chunk by default: :data:`CHUNK_MOTION_STEPS` motion-steps of ``steps``
+    steps each, but fewer when the chunk's arrays would exceed :data:`CHUNK_BYTES`: about
+    ``samples (2 nv + 6) + 5 nv + 24`` float64 a point (the sampled states, energies and
+    ledgers of simulate_batch, the initial states, the observer and the kept arrays)."""
+    per_point = 8 * (samples * (2 * nv + 6) + 5 * nv + 24)
+    return max(1, int(min(CHUNK_MOTION_STEPS / max(1.0, steps), CHUNK_BYTES // per_point)))
 
 #: Kinds of variables that change the arm (the rest change the initial state).
 ARM_KINDS = ("k", "q0", "d") + PARAMETER_VARIABLES
@@ -136,14 +156,15 @@ class Study:
         samples: int = 11,
         q0: Sequence[float] | None = None,
         v0: Sequence[float] | None = None,
-        chunk_points: int = DEFAULT_CHUNK_POINTS,
+        chunk_points: int | None = None,
         backend: str = "auto",
         max_points: int = MAX_POINTS,
     ) -> Study:
         """Validate and build a study on ``arm``.
 
         ``max_points`` bounds the points (motions) of ``space`` (default
-        :data:`~twolink_pin.sweep.grid.MAX_POINTS`).
+        :data:`~twolink_pin.sweep.grid.MAX_POINTS`); ``chunk_points`` is the points of a
+        task (default :func:`default_chunk_points` of the study's steps and samples).
 
         Raises:
             ParameterError: an unknown or out-of-range variable, a variable the arm does not
@@ -152,6 +173,10 @@ class Study:
                 ``flip_time`` on an arm that is not the planar two-link arm.
         """
         check_points(space.size, f"the study's {space.kind} ({' x '.join(map(str, space.shape))})", max_points)
+        if chunk_points is None:  # t_final, dt and samples read as validate() reads them
+            steps = positive(t_final, "t_final", "s") / positive(dt, "dt", "s")
+            kept = integer(samples, "samples", minimum=2, error=ParameterError) if "energy_drift" in keep else 2
+            chunk_points = default_chunk_points(steps, kept, len(arm.joint_names))
         study = cls(
             arm=arm_spec(arm), space=space, t_final=t_final, dt=dt, keep=tuple(keep), method=method,
             samples=samples, q0=_float_tuple(q0, arm.joint_names, "q0"), v0=_float_tuple(v0, arm.joint_names, "v0"),
