@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from twolink_pin import TwoLinkParameters, load_arm
-from twolink_pin.sweep import SweepStore, grid_study, run_study
+from twolink_pin.sweep import Study, SweepReport, SweepStore, grid_study, run_study
 from twolink_pin.sweep.runner import releases_gil
 
 from .sweep_overhead import Q1_RANGE, Q2_RANGE  # [rad]: the map of docs/flip_map_paper.png
@@ -55,6 +55,16 @@ def disagreeing_fraction(a: np.ndarray, b: np.ndarray, dt: float) -> float:
     return float(np.mean(one_only | apart))
 
 
+def chunk_costs(study: Study, report: SweepReport, end_to_end: float) -> dict[str, Any]:
+    """Where a run's time went, per chunk, and the overhead's verdict against
+    :data:`MAX_OVERHEAD`; ``end_to_end`` [s] is the whole ``run_study`` call."""
+    overhead = report.overhead_fraction
+    return {"chunks": report.chunks_computed, "points": int(np.prod(study.chunk)), "threads": report.threads,
+            "in_process": releases_gil(study), "compute_seconds": report.compute_seconds,
+            "store_seconds": report.store_seconds, "outside_seconds": end_to_end - report.seconds,
+            "overhead_fraction": overhead, "overhead_met": None if overhead is None else overhead <= MAX_OVERHEAD}
+
+
 def run(*, quick: bool) -> dict[str, Any]:
     """Time the map on ``backend="compiled"`` and ``"closed-form"``; compare the maps."""
     n = 128 if quick else 512
@@ -73,12 +83,7 @@ def run(*, quick: bool) -> dict[str, Any]:
             report = run_study(study, path, workers=WORKERS)
             seconds[backend] = time.perf_counter() - start
             compute[backend] = report.seconds
-            overhead = report.overhead_fraction
-            chunks[backend] = {
-                "chunks": report.chunks_computed, "points": int(np.prod(study.chunk)), "threads": report.threads,
-                "in_process": releases_gil(study), "compute_seconds": report.compute_seconds,
-                "store_seconds": report.store_seconds, "outside_seconds": seconds[backend] - report.seconds,
-                "overhead_fraction": overhead, "overhead_met": None if overhead is None else overhead <= MAX_OVERHEAD}
+            chunks[backend] = chunk_costs(study, report, seconds[backend])
             maps[backend] = SweepStore.open(path).read("flip_time")
     finally:
         shutil.rmtree(folder, ignore_errors=True)

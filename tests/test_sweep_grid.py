@@ -178,3 +178,40 @@ def test_arm_groups_build_one_arm_per_distinct_spring_and_parameter_value():
         assert np.all(values["k1"][rows] == arm.stiffness[0])
         assert np.all(values["m2"][rows] == arm.parameters.m2)
         assert arm.parameters.m1 == 1.0 and arm.stiffness[1] == 0.0
+
+
+def test_the_default_chunk_is_a_motion_step_budget_capped_by_its_bytes():
+    from twolink_pin.sweep.study import CHUNK_BYTES, CHUNK_MOTION_STEPS
+
+    assert (CHUNK_MOTION_STEPS, CHUNK_BYTES) == (8_388_608, 67_108_864)
+    arm = load_arm(TwoLinkParameters.paper("printed"))
+    map_axes = ["q1=-3:3:512", "q2=-3:3:512"]
+    # 10 s of 0.01 s steps: 8388608 / 1000 = 8388 points, whole rows of 512: 16 rows
+    assert grid_study(arm, map_axes, t_final=10.0, dt=0.01).chunk == (16, 512)
+    # 1 s: 83886 points, 163 rows
+    assert grid_study(arm, map_axes, t_final=1.0, dt=0.01).chunk == (163, 512)
+    # energy_drift at 1001 samples: the bytes bind first, 2^26 B / (8 B (1001 (2 x 2 + 8) + 8 x 2 + 32)) = 695
+    assert grid_study(arm, ["q1=-3:3:4096"], t_final=10.0, dt=0.01, keep=["energy_drift"], samples=1001).chunk == (695,)
+    # and an explicit chunk_points still wins
+    assert grid_study(arm, map_axes, t_final=10.0, dt=0.01, chunk_points=4096).chunk == (8, 512)
+
+
+def test_a_default_chunk_s_arrays_stay_within_the_byte_cap():
+    """Measured, not estimated: the peak of NumPy's allocations computing one chunk of
+    the study whose bytes bound its chunk (many samples) is within CHUNK_BYTES."""
+    import tracemalloc
+
+    from twolink_pin.sweep import compute_chunk
+    from twolink_pin.sweep.study import CHUNK_BYTES
+
+    arm = load_arm(TwoLinkParameters.paper("printed"))
+    study = grid_study(arm, ["q1=-3:3:2000"], t_final=2.0, dt=0.001, keep=["energy_drift", "flip_time"],
+                       samples=2001)
+    compute_chunk(study, (1,))  # the kernel loaded (and its caches filled) before measuring
+    tracemalloc.start()
+    try:
+        compute_chunk(study, (0,))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert study.chunk[0] < 2000 and CHUNK_BYTES / 2 < peak <= CHUNK_BYTES, (study.chunk, peak)

@@ -216,3 +216,32 @@ def test_a_scheduler_without_workers_is_a_cluster_error(tmp_path):
           pytest.raises(ClusterError, match=r"has no workers after 0.5 s")):
         run_study(study, tmp_path / "s.zarr", scheduler=empty.scheduler_address, connect_timeout=0.5)
     assert SweepStore.open(tmp_path / "s.zarr").progress() == (0, 1)  # the empty store stays, to resume
+
+
+def test_a_compiled_study_runs_on_two_in_process_workers_and_stores_the_same_values(tmp_path):
+    from twolink_pin.sweep.runner import releases_gil
+
+    study = grid_study(ARM, ["q1=-3:3:9", "q2=-3:3:8"], t_final=2.5, dt=0.01, keep=KEEP, chunk_points=16)
+    assert releases_gil(study)
+    assert not releases_gil(grid_study(ARM, ["q1=-3:3:9"], t_final=1.0, dt=0.01, backend="closed-form"))
+    report = run_study(study, tmp_path / "s.zarr", workers=2)
+    assert (report.workers, report.threads, report.chunks_computed) == (2, 2, 5)
+    # every chunk computes inside the timed part, so two threads cannot have computed longer than 2 x its time
+    assert 0 < report.compute_seconds <= 2 * report.seconds and report.overhead_fraction >= 0
+    assert report.overhead_fraction == pytest.approx(2 * report.seconds / report.compute_seconds - 1)
+    q0, v0 = _grid_points(study)
+    _assert_store_equals(tmp_path / "s.zarr", study, _reference(ARM, q0, v0, 2.5, 0.01))
+
+
+def test_the_overhead_verdict_follows_the_measured_times(tmp_path):
+    from twolink_pin.benchmarks.flip_map import MAX_OVERHEAD, chunk_costs
+    from twolink_pin.sweep import SweepReport
+
+    study = grid_study(ARM, ["q1=-3:3:9"], t_final=1.0, dt=0.01, chunk_points=3)
+    for compute, met in ((19.0, True), (16.0, False)):  # 2 threads x 10 s: 1/19 and 4/16 of the compute idle
+        report = SweepReport(tmp_path, 3, 0, 3, 9, 100, 10.0, 2, threads=2, compute_seconds=compute)
+        costs = chunk_costs(study, report, 12.0)
+        assert costs["overhead_fraction"] == pytest.approx(20.0 / compute - 1)
+        assert costs["overhead_met"] is met and (costs["overhead_fraction"] <= MAX_OVERHEAD) is met
+        assert costs["outside_seconds"] == pytest.approx(2.0)
+    assert SweepReport(tmp_path, 3, 3, 0, 0, 100, 0.0, 0).overhead_fraction is None

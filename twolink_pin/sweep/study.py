@@ -51,10 +51,12 @@ CHUNK_BYTES = 2**26
 
 def default_chunk_points(steps: float, samples: int, nv: int) -> int:
     """Points of a chunk by default: :data:`CHUNK_MOTION_STEPS` motion-steps of ``steps``
-    steps each, but fewer when the chunk's arrays would exceed :data:`CHUNK_BYTES`: about
-    ``samples (2 nv + 6) + 5 nv + 24`` float64 a point (the sampled states, energies and
-    ledgers of simulate_batch, the initial states, the observer and the kept arrays)."""
-    per_point = 8 * (samples * (2 * nv + 6) + 5 * nv + 24)
+    steps each, but fewer when the chunk's arrays would exceed :data:`CHUNK_BYTES`: at most
+    ``samples (2 nv + 8) + 8 nv + 32`` float64 a point (the sampled states, energies and
+    ledgers of simulate_batch, the energy drift's two temporaries of the energies, the
+    initial states, the observer and the kept arrays).  A worker then holds about
+    CHUNK_BYTES of chunk arrays at a time, whatever ``samples`` is."""
+    per_point = 8 * (samples * (2 * nv + 8) + 8 * nv + 32)
     return max(1, int(min(CHUNK_MOTION_STEPS / max(1.0, steps), CHUNK_BYTES // per_point)))
 
 #: Kinds of variables that change the arm (the rest change the initial state).
