@@ -67,7 +67,7 @@ def _load() -> float:
     return os.getloadavg()[0]
 
 
-def measure(n: int, t_final: float, dt: float, inertia: InertiaReading, chunk: int, springs: tuple[float, float] | None,
+def measure(n: int, t_final: float, dt: float, inertia: InertiaReading, chunk: int | None, springs: tuple[float, float] | None,
             workers: tuple[int, ...], png: Path | None, keep_store: Path | None, repeat: int = 1) -> dict:
     """Time direct / sweep runs ``repeat`` times, alternating, and keep the best of each
     (the machine is shared: the minimum is the least disturbed run)."""
@@ -156,7 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--t-final", type=float, default=10.0, help="[s] (default 10)")
     parser.add_argument("--dt", type=float, default=0.01, help="[s] (default 0.01, rk4)")
     parser.add_argument("--inertia", default="printed", help="reading of the paper's inertia (default printed)")
-    parser.add_argument("--chunk", type=int, default=4096, help="points per task (default 4096)")
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="points per task (default: the study's, 2^23 motion-steps; the table above: 4096)")
     parser.add_argument("--springs", type=float, nargs=2, default=None, metavar=("K1", "K2"),
                         help="spring stiffness on both joints [N m/rad], rest angle 0")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to time (default 1 2)")

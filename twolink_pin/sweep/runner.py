@@ -5,8 +5,9 @@ By default the run starts an embedded :class:`distributed.LocalCluster` of one
 single-threaded worker per core and closes it at the end: workers in this process when
 the study runs on the compiled kernels (they release the GIL, so the workers compute in
 parallel, with no worker processes to start, no library to import in them and no results
-to pickle; measured 0.1 s against 4-8 s for a two-worker cluster), else one worker
-process each on 127.0.0.1 (the per-stage closed form and Pinocchio hold the GIL).  Given
+to pickle; 0.1 s measured against 4-8 s to start, warm and stop two worker processes),
+else one worker process each on 127.0.0.1 (the per-stage closed form spends its time in
+Python, which holds the GIL; Pinocchio's bindings are not relied on to release it).  Given
 a scheduler address it runs on that cluster unchanged.  Workers only compute: they get
 the study's JSON description and a chunk index and return the chunk's arrays, so they
 need no access to the store.  The client writes each chunk, then its completion record,
