@@ -75,7 +75,7 @@ def test_non_finite_values_are_refused(name: str, bad: float) -> None:
 
 
 def test_non_numeric_value_is_refused() -> None:
-    with pytest.raises(ParameterError, match="m1 must be a real number, got 'heavy'"):
+    with pytest.raises(ParameterError, match="m1 must be a number, got 'heavy'"):
         TwoLinkParameters(**{**GOOD, "m1": "heavy"})  # type: ignore[arg-type]
 
 

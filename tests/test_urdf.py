@@ -91,7 +91,7 @@ def test_override_errors_name_the_joint() -> None:
         load_arm(TwoLinkParameters.paper("printed"), damping=[0.1, 0.2, 0.3])
     with pytest.raises(ParameterError, match=r"damping\[joint2\] must be finite and >= 0"):
         load_arm(TwoLinkParameters.paper("printed"), damping={"joint2": -1.0})
-    with pytest.raises(ParameterError, match="gravity must be finite and >= 0"):
+    with pytest.raises(ParameterError, match=r"gravity must be finite m/s\^2, got nan"):
         load_arm(TwoLinkParameters.paper("printed"), gravity=float("nan"))
 
 

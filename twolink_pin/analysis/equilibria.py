@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from ..checks import FloatArray, joint_vector
 from ..errors import PhysicsWarning, StateError
 from ..model.arm import Arm
+from ..model.passive import spring_torque
 from ..model.statics import potential_energy, potential_hessian, static_residual
 from ._checks import angle_box
 
@@ -141,7 +142,7 @@ def _residual_and_hessian(arm: Arm, x: FloatArray, tau: FloatArray | None) -> tu
     for i, q in enumerate(x):
         r[i] = pin.computeGeneralizedGravity(model, data, q)
         h[i] = pin.computeGeneralizedGravityDerivatives(model, data, q)
-    r += k * (x - q0)
+    r -= spring_torque(k, q0, x)
     if tau is not None:
         r -= tau
     h += np.diag(k)

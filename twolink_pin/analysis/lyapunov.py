@@ -26,6 +26,7 @@ import scipy.integrate
 
 from ..errors import SimulationError
 from ..model.arm import Arm
+from ..model.passive import passive_torque
 
 RENORMALISE = 0.5  # [s] between renormalisations of the tangent vector
 HORIZON_ERROR = 0.1  # [rad] error at which a prediction is considered lost
@@ -79,7 +80,7 @@ def variational_rhs(arm: Arm) -> Callable[[float, np.ndarray], np.ndarray]:
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
         q, v, dq, dv = y[:nv], y[nv:2 * nv], y[2 * nv:3 * nv], y[3 * nv:]
-        a_q, a_v, m_inv = pin.computeABADerivatives(model, data, q, v, -k * (q - rest) - d * v)
+        a_q, a_v, m_inv = pin.computeABADerivatives(model, data, q, v, passive_torque(k, rest, d, q, v))
         m_inv = np.triu(m_inv) + np.triu(m_inv, 1).T
         jac_q = a_q - m_inv * k[np.newaxis, :]
         jac_v = a_v - m_inv * d[np.newaxis, :]

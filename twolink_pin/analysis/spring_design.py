@@ -35,6 +35,7 @@ from ..checks import FloatArray
 from ..errors import ParameterError
 from ..model.arm import Arm
 from ..model.parameters import Spring
+from ..model.passive import spring_torque
 from ._checks import BoundsArg, interval_bounds
 from .motions import Motion
 from .torques import TorqueProfile, passive_free_torque, profile_from_torque
@@ -185,7 +186,7 @@ def design_springs(
     def with_springs(set_: Sequence[Spring], label: str) -> TorqueProfile:
         k = np.array([s.stiffness for s in set_])
         q0 = np.array([s.rest_angle for s in set_])
-        return profile_from_torque(motion, base + k * (motion.q - q0), label)
+        return profile_from_torque(motion, base - spring_torque(k, q0, motion.q), label)
 
     refs: dict[str, TorqueProfile] = {"no springs": profile_from_torque(motion, base, "no springs")}
     given = dict(references or {})

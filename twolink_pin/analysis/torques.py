@@ -23,6 +23,7 @@ import numpy as np
 
 from ..checks import FloatArray
 from ..model.arm import Arm
+from ..model.passive import spring_torque
 from .motions import Motion
 
 
@@ -102,7 +103,7 @@ def passive_free_torque(arm: Arm, motion: Motion) -> FloatArray:
     out = np.empty_like(motion.q)
     for i in range(len(motion)):
         out[i] = arm.inverse_dynamics(motion.q[i], motion.v[i], motion.a[i])
-    return out - arm.stiffness * (motion.q - arm.rest_angles)
+    return out + spring_torque(arm.stiffness, arm.rest_angles, motion.q)
 
 
 @dataclass(frozen=True)
@@ -130,13 +131,13 @@ def torque_profile(arm: Arm, motion: Motion, *, springs: bool = True) -> TorqueP
     base = passive_free_torque(arm, motion)
     if not springs:
         return profile_from_torque(motion, base, "no springs")
-    tau = base + arm.stiffness * (motion.q - arm.rest_angles)
+    tau = base - spring_torque(arm.stiffness, arm.rest_angles, motion.q)
     return profile_from_torque(motion, tau, "arm's springs")
 
 
 def compare_torques(arm: Arm, motion: Motion) -> TorqueComparison:
     """:func:`torque_profile` with the arm's springs and without any springs."""
     base = passive_free_torque(arm, motion)
-    with_springs = base + arm.stiffness * (motion.q - arm.rest_angles)
+    with_springs = base - spring_torque(arm.stiffness, arm.rest_angles, motion.q)
     return TorqueComparison(profile_from_torque(motion, with_springs, "arm's springs"),
                             profile_from_torque(motion, base, "no springs"))

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 from ..analysis.motions import Motion
 from ..checks import FloatArray
 from ..model.arm import Arm
+from ..model.passive import damping_torque, spring_torque
 from .base import Controller
 from .gains import check_holdable, gain_matrix
 from .reference import Reference
@@ -78,7 +79,7 @@ class ComputedTorque(Controller):
         tau = np.empty_like(q)
         for i in range(q.shape[0]):
             tau[i] = pin.rnea(self._model, self._data, q[i], v[i], a[i])
-        return tau + self._k * (q - self._rest) + self._d * v
+        return tau - spring_torque(self._k, self._rest, q) - damping_torque(self._d, v)
 
     def error_eigenvalues(self) -> np.ndarray:
         """Eigenvalues [1/s] of ``e'' + kd e' + kp e = 0``, ``(2 nv,)`` complex: the error's decay rates."""

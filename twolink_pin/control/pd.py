@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 from ..checks import FloatArray, joint_vector
 from ..errors import ParameterError
 from ..model.arm import Arm
+from ..model.passive import spring_torque
 from .base import Controller
 from .gains import check_holdable, gain_matrix
 
@@ -83,7 +84,7 @@ class JointPD(Controller):
             for i in range(q.shape[0]):
                 tau[i] += pin.computeGeneralizedGravity(self._model, self._data, q[i])
         if self._springs:
-            tau += self._k * (q - self._rest)
+            tau -= spring_torque(self._k, self._rest, q)
         return tau
 
     def predicted_equilibrium(self) -> FloatArray:

@@ -27,7 +27,15 @@ from ..checks import FloatArray, joint_vector
 from ..errors import ParameterError, StateError
 from .energy import Energy
 from .parameters import Spring, TwoLinkParameters
-from .passive import resolve_damping, resolve_gravity, resolve_springs
+from .passive import (
+    damping_torque,
+    passive_torque,
+    resolve_damping,
+    resolve_gravity,
+    resolve_springs,
+    spring_energy,
+    spring_torque,
+)
 from .planar import PlanarTwoLink, recognise
 
 
@@ -98,8 +106,7 @@ class Arm:
         self._stiffness.setflags(write=False)
         self._rest = np.array([s.rest_angle for s in self._springs], dtype=float)
         self._rest.setflags(write=False)
-        # For the per-call fast path: -K (q - q0) = K q0 - K q, and whether D is zero.
-        self._k_q0 = self._stiffness * self._rest
+        # For the per-call fast path: whether K and D are zero.
         self._has_springs = bool(np.any(self._stiffness != 0.0))
         self._has_damping = bool(np.any(self._damping != 0.0))
         self._shape = (int(model.nv),)
@@ -296,9 +303,10 @@ class Arm:
     def _passive(self, q: FloatArray, v: FloatArray) -> FloatArray:
         """-K (q - q0) - D v [N m] with the terms that are zero skipped."""
         if self._has_springs:
-            out = self._k_q0 - self._stiffness * q
-            return out - self._damping * v if self._has_damping else out
-        return -self._damping * v if self._has_damping else np.zeros(self._shape)
+            if self._has_damping:
+                return passive_torque(self._stiffness, self._rest, self._damping, q, v)
+            return spring_torque(self._stiffness, self._rest, q)
+        return damping_torque(self._damping, v) if self._has_damping else np.zeros(self._shape)
 
     def _check_result(self, out: FloatArray, **inputs: ArrayLike | None) -> FloatArray:
         """``out`` if finite; else the error naming the non-finite input (or the result)."""
@@ -315,17 +323,15 @@ class Arm:
     # ------------------------------------------------------------------ joint-space forces
     def spring_torque(self, q: ArrayLike) -> FloatArray:
         """Torque the springs apply, -K (q - q0) [N m], shape ``(nv,)``."""
-        q = self._vector("q", q)
-        return -self._stiffness * (q - self._rest)
+        return spring_torque(self._stiffness, self._rest, self._vector("q", q))
 
     def damping_torque(self, v: ArrayLike) -> FloatArray:
         """Torque the dampers apply, -D v [N m], shape ``(nv,)``."""
-        v = self._vector("v", v)
-        return -self._damping * v
+        return damping_torque(self._damping, self._vector("v", v))
 
     def passive_torque(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
         """Spring plus damping torque [N m], shape ``(nv,)``."""
-        return self.spring_torque(q) + self.damping_torque(v)
+        return passive_torque(self._stiffness, self._rest, self._damping, self._vector("q", q), self._vector("v", v))
 
     # ------------------------------------------------------------------ dynamics
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike | None = None) -> FloatArray:
@@ -390,7 +396,7 @@ class Arm:
         """
         q = self._vector("q", q)
         v = self._vector("v", v)
-        tau_total = self.spring_torque(q) - self._damping * v
+        tau_total = passive_torque(self._stiffness, self._rest, self._damping, q, v)
         if tau is not None:
             tau_total = tau_total + self._vector("tau", tau)
         ddq_dq, ddq_dv, minv = pin.computeABADerivatives(self._model, self._data, q, v, tau_total)
@@ -407,7 +413,7 @@ class Arm:
         v = self._vector("v", v)
         kinetic = float(pin.computeKineticEnergy(self._model, self._data, q, v))
         gravity = float(pin.computePotentialEnergy(self._model, self._data, q))
-        spring = float(0.5 * np.sum(self._stiffness * (q - self._rest) ** 2))
+        spring = float(np.sum(spring_energy(self._stiffness, self._rest, q)))
         return Energy(kinetic, gravity, spring, kinetic + gravity + spring)
 
     # ------------------------------------------------------------------ kinematics

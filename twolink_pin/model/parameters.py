@@ -7,12 +7,13 @@ construction, so an instance that exists is a valid one.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, fields
 from typing import Literal
 
+from ..checks import real
 from ..errors import ParameterError, PhysicsWarning
+from .passive import Spring  # noqa: F401 - its home is passive; importable from here as before
 
 InertiaReading = Literal["printed", "slender-rod", "point-mass"]
 
@@ -40,18 +41,6 @@ def inertia_reading(text: str) -> InertiaReading:
         name="inertia",
         value=text,
     )
-
-
-def _check_finite(name: str, value: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(
-            f"{name} must be a real number, got {value!r}", name=name, value=value
-        ) from err
-    if not math.isfinite(number):
-        raise ParameterError(f"{name} must be finite, got {number!r}", name=name, value=value)
-    return number
 
 
 @dataclass(frozen=True)
@@ -85,7 +74,7 @@ class TwoLinkParameters:
 
     def __post_init__(self) -> None:
         for field in fields(self):
-            object.__setattr__(self, field.name, _check_finite(field.name, getattr(self, field.name)))
+            object.__setattr__(self, field.name, real(getattr(self, field.name), field.name, error=ParameterError))
         for name in ("l1", "l2", "m1", "m2"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(
@@ -151,34 +140,3 @@ class TwoLinkParameters:
             )
         values.update(changes)
         return TwoLinkParameters(**values)
-
-
-@dataclass(frozen=True)
-class Spring:
-    """A linear torsion spring on one joint: torque = -stiffness (q - rest_angle).
-
-    Attributes:
-        stiffness: Spring constant k [N m/rad], >= 0.
-        rest_angle: Joint angle q0 at which the spring is relaxed [rad] (eq. 26).
-    """
-
-    stiffness: float
-    rest_angle: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "stiffness", _check_finite("stiffness", self.stiffness))
-        object.__setattr__(self, "rest_angle", _check_finite("rest_angle", self.rest_angle))
-        if self.stiffness < 0.0:
-            raise ParameterError(
-                f"spring stiffness must be >= 0 N m/rad, got {self.stiffness!r}",
-                name="stiffness",
-                value=self.stiffness,
-            )
-
-    def torque(self, q: float) -> float:
-        """Spring torque on the joint at angle ``q`` [rad], in [N m]."""
-        return -self.stiffness * (float(q) - self.rest_angle)
-
-    def energy(self, q: float) -> float:
-        """Elastic energy stored at angle ``q`` [rad], in [J]."""
-        return 0.5 * self.stiffness * (float(q) - self.rest_angle) ** 2

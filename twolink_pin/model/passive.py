@@ -1,22 +1,87 @@
 """The passive joint terms of an arm, per joint: springs, damping, and gravity's size.
 
-Resolving what a caller passes (a mapping joint name -> value that changes only the
-joints it names, or a sequence that gives every joint) against an arm's own values,
+The one home of the passive torques outside the compiled kernels and the independent
+references: a linear torsion spring's torque ``-k (q - q0)`` and energy
+``1/2 k (q - q0)^2``, a viscous damper's torque ``-d q'``.  The functions take per-joint
+arrays (or floats) and broadcast over leading axes, so a batch ``(B, nv)`` of states
+passes as one.
+
+It also resolves what a caller passes (a mapping joint name -> value that changes only
+the joints it names, or a sequence that gives every joint) against an arm's own values,
 with every value checked.  Used by :func:`twolink_pin.load_arm` and
 :meth:`twolink_pin.Arm.replace`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray
+from ..checks import FloatArray, nonnegative, real
 from ..errors import ParameterError
-from .parameters import Spring
+
+#: A per-joint value: a float for one joint, an array ``(..., nv)`` for several.
+Value = TypeVar("Value", float, FloatArray)
+
+
+def spring_torque(stiffness: Value, rest_angle: Value, q: Value) -> Value:
+    """The springs' torque ``-k (q - q0)`` [N m] at the angles ``q`` [rad].
+
+    Computed as ``k (q0 - q)``: the same bits (IEEE subtraction and multiplication are
+    symmetric in sign), one array operation fewer."""
+    return stiffness * (rest_angle - q)
+
+
+def damping_torque(damping: Value, v: Value) -> Value:
+    """The dampers' torque ``-d q'`` [N m] at the rates ``v`` [rad/s]."""
+    return -damping * v
+
+
+def passive_torque(stiffness: Value, rest_angle: Value, damping: Value, q: Value, v: Value) -> Value:
+    """Spring plus damping torque ``-k (q - q0) - d q'`` [N m]: the bits of
+    ``spring_torque + damping_torque``."""
+    return stiffness * (rest_angle - q) - damping * v
+
+
+def spring_energy(stiffness: Value, rest_angle: Value, q: Value) -> Value:
+    """Elastic energy ``1/2 k (q - q0)^2`` [J] per joint (sum the last axis for an arm's)."""
+    return 0.5 * stiffness * (q - rest_angle) ** 2
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A linear torsion spring on one joint: torque = -stiffness (q - rest_angle).
+
+    Attributes:
+        stiffness: Spring constant k [N m/rad], >= 0.
+        rest_angle: Joint angle q0 at which the spring is relaxed [rad] (eq. 26).
+    """
+
+    stiffness: float
+    rest_angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness", real(self.stiffness, "stiffness", error=ParameterError))
+        object.__setattr__(self, "rest_angle", real(self.rest_angle, "rest_angle", error=ParameterError))
+        if self.stiffness < 0.0:
+            raise ParameterError(
+                f"spring stiffness must be >= 0 N m/rad, got {self.stiffness!r}",
+                name="stiffness",
+                value=self.stiffness,
+            )
+
+    def torque(self, q: float) -> float:
+        """Spring torque on the joint at angle ``q`` [rad], in [N m]."""
+        return spring_torque(self.stiffness, self.rest_angle, float(q))
+
+    def energy(self, q: float) -> float:
+        """Elastic energy stored at angle ``q`` [rad], in [J]."""
+        return spring_energy(self.stiffness, self.rest_angle, float(q))
+
 
 SpringsArg = Mapping[str, Spring] | Sequence[Spring | None] | None
 DampingArg = Mapping[str, float] | Sequence[float] | None
@@ -24,13 +89,7 @@ DampingArg = Mapping[str, float] | Sequence[float] | None
 
 def resolve_gravity(gravity: float) -> float:
     """Check a gravity magnitude [m/s^2]."""
-    try:
-        g = float(gravity)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(f"gravity must be a number, got {gravity!r}", name="gravity", value=gravity) from err
-    if not math.isfinite(g) or g < 0.0:
-        raise ParameterError(f"gravity must be finite and >= 0 m/s^2, got {gravity!r}", name="gravity", value=gravity)
-    return g
+    return nonnegative(gravity, "gravity", "m/s^2", error=ParameterError)
 
 
 def resolve_springs(joint_names: Sequence[str], base: Sequence[Spring], override: SpringsArg) -> list[Spring]:
@@ -89,14 +148,6 @@ def resolve_damping(joint_names: Sequence[str], base: ArrayLike, override: Dampi
             )
         pairs = list(zip(joint_names, values))
     for name, value in pairs:
-        try:
-            d = float(value)
-        except (TypeError, ValueError) as err:
-            raise ParameterError(f"damping[{name}] must be a number, got {value!r}", name=f"damping[{name}]") from err
-        if not math.isfinite(d) or d < 0.0:
-            raise ParameterError(
-                f"damping[{name}] must be finite and >= 0 N m s/rad, got {value!r}",
-                name=f"damping[{name}]", value=value,
-            )
-        out[list(joint_names).index(name)] = d
+        out[list(joint_names).index(name)] = nonnegative(value, f"damping[{name}]", "N m s/rad",
+                                                         error=ParameterError)
     return out

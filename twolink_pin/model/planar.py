@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..checks import FloatArray
 from .parameters import TwoLinkParameters
+from .passive import damping_torque, spring_torque
 
 #: Largest relative difference of :func:`accelerations` from Pinocchio's ABA that
 #: :func:`prove` accepts.
@@ -256,7 +257,7 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
         v = rng.uniform(-2.0, 2.0, 2)
         tau = rng.uniform(-1.0, 1.0, 2) * (1.0 + abs(c.g1) + abs(c.g2))
         for torque in (np.zeros(2), tau):
-            reference: FloatArray = pin.aba(model, data, q, v, torque - k * (q - r) - d * v)
+            reference: FloatArray = pin.aba(model, data, q, v, torque + spring_torque(k, r, q) + damping_torque(d, v))
             try:
                 ours = accelerations(c, float(q[0]), float(q[1]), float(v[0]), float(v[1]), float(torque[0]),
                                      float(torque[1]))

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..model.parameters import InertiaReading, Spring
+from ..model.passive import spring_torque
 from ..reference.symbolic import errata_evidence
 from ..simulation.motion import simulate
 from .figures import legend, new_figure, save_figure, time_axis
@@ -33,7 +34,7 @@ def printed_sign_spring(reading: InertiaReading, springs: tuple[Spring, Spring] 
     arm = paper_arm(reading, springs=list(springs))
     k, q0 = arm.stiffness.copy(), arm.rest_angles.copy()
     wrong = simulate(arm, PAPER_Q0, PAPER_V0, WRONG_SIGN_T_FINAL, samples=WRONG_SIGN_SAMPLES,
-                     torque=lambda t, q, v: 2.0 * k * (q - q0))
+                     torque=lambda t, q, v: -2.0 * spring_torque(k, q0, q))
     right = simulate(arm, PAPER_Q0, PAPER_V0, WRONG_SIGN_T_FINAL, samples=WRONG_SIGN_SAMPLES)
     e = wrong.energy
     wrong_invariant = np.asarray(e.kinetic) + np.asarray(e.gravity) - np.asarray(e.spring)

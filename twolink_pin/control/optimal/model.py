@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 
 from ...checks import FloatArray
 from ...model.arm import Arm
+from ...model.passive import damping_torque, spring_torque
 from ._crocoddyl import require_crocoddyl
 
 crocoddyl: Any = require_crocoddyl()  # untyped: its classes are Any to mypy
@@ -72,7 +73,7 @@ class SpringArmActionModel(crocoddyl.DifferentialActionModelAbstract):
 
     def _torque(self, x: FloatArray, u: FloatArray) -> FloatArray:
         nv = self.arm.nv
-        return u - self.stiffness * (x[:nv] - self.rest_angles) - self.damping * x[nv:]
+        return u + spring_torque(self.stiffness, self.rest_angles, x[:nv]) + damping_torque(self.damping, x[nv:])
 
     def calc(self, data: Any, x: FloatArray, u: FloatArray | None = None) -> None:
         """Acceleration ``data.xout`` [rad/s^2] and cost ``data.cost`` at ``(x, u)`` (``u=None``: terminal, u = 0)."""

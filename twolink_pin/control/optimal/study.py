@@ -38,6 +38,7 @@ from ...checks import FloatArray, integer, json_compatible, positive
 from ...errors import ParameterError
 from ...model.arm import Arm
 from ...model.parameters import Spring
+from ...model.passive import spring_torque
 from ...simulation.trajectory import Trajectory
 from .solve import MAX_KNOT_ITERATIONS, GoalError, OptimalMotion, check_solve_work, motor_energy, replay, solve_optimal
 from .tasks import Task
@@ -220,7 +221,8 @@ def co_design(arm: Arm, task: Task, *, max_rounds: int = 20, tolerance: float = 
         k_old, q0_old = current.stiffness, current.rest_angles
         k_new = np.array([s.stiffness for s in new_springs])
         q0_new = np.array([s.rest_angle for s in new_springs])
-        warm = current.u + k_new * (q - q0_new) - k_old * (q - q0_old)  # the same motion under the new springs
+        # the same motion under the new springs
+        warm = current.u - spring_torque(k_new, q0_new, q) + spring_torque(k_old, q0_old, q)
         options = {**solve_options, "initial_torques": warm}
         candidate = solve_optimal(arm.replace(springs=list(new_springs)), task, **options)
         rounds.append(Round(i, tuple(new_springs), candidate.effort, candidate.iterations))
