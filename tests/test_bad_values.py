@@ -16,11 +16,23 @@ from typing import Any
 import numpy as np
 import pytest
 
-from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm, simulate, simulate_batch
+from twolink_pin import (
+    ParameterError,
+    Spring,
+    StateError,
+    TwoLinkParameters,
+    load_arm,
+    simulate,
+    simulate_batch,
+)
+from twolink_pin.analysis.motions import pose_grid, quintic
 from twolink_pin.control import JointPD, run_controller
 from twolink_pin.control.optimal.tasks import move
+from twolink_pin.errors import SolverError
 from twolink_pin.identify import Recording
+from twolink_pin.simulation.matlab import ode45
 from twolink_pin.sweep import grid_study
+from twolink_pin.urdf_io.writer import twolink_urdf
 
 ARM = load_arm(TwoLinkParameters.paper())
 Q0, V0 = [0.1, 0.2], [0.0, 0.0]
@@ -63,6 +75,10 @@ STATE: dict[str, Callable[[Any], object]] = {
 GAIN: dict[str, Callable[[Any], object]] = {
     "run_controller (JointPD kp)": lambda k: _pd(kp=k),
     "arm spring (load_arm)": lambda k: load_arm(TwoLinkParameters.paper(), damping={"joint1": k}),
+    "arm gravity (load_arm)": lambda k: load_arm(TwoLinkParameters.paper(), gravity=k),
+    "spring rest angle (Spring)": lambda k: Spring(1.0, k),
+    "arm parameter (TwoLinkParameters)": lambda k: TwoLinkParameters.paper().replace(m1=k),
+    "URDF damping (twolink_urdf)": lambda k: twolink_urdf(TwoLinkParameters.paper(), damping=[k, 0.0]),
 }
 
 _TIME_MESSAGE = r"must be (a number|finite)"
@@ -107,3 +123,28 @@ def test_good_values_of_every_kind_pass_the_same_checks() -> None:
         assert simulate(ARM, Q0, V0, t, samples=3).success
         simulate_batch(ARM, Q0, V0, t, dt=0.01 if t != 0.5 else 0.005)
         move([0.0, 0.0], [1.0, 0.0], t)
+
+
+def _solve_with(u0: Any) -> object:
+    from twolink_pin.control.optimal import solve_optimal, swing_up
+
+    return solve_optimal(ARM, swing_up(1.0), knots=4, initial_torques=u0)
+
+
+#: Entry point -> a call taking a bad array: (the call, the array's name, the error class).
+ARRAYS: dict[str, tuple[Callable[[Any], object], str, type]] = {
+    "quintic q_start": (lambda x: quintic(x, [0.0, 0.0], 1.0), "q_start", StateError),
+    "pose_grid bounds": (lambda x: pose_grid([[0.0, x], [0.0, 1.0]], 3), "bounds", StateError),
+    "simulate t_eval": (lambda x: simulate(ARM, Q0, V0, 1.0, t_eval=[0.0, x]), "t_eval", StateError),
+    "ode45 y0": (lambda x: ode45(lambda t, y: -y, [0.0, 1.0], [1.0, x]), "y0", SolverError),
+    "ode45 tspan": (lambda x: ode45(lambda t, y: -y, [0.0, x], [1.0]), "tspan", SolverError),
+    "solve_optimal initial_torques": (lambda x: _solve_with(np.full((4, 2), x)), "initial_torques", StateError),
+}
+
+
+@pytest.mark.parametrize(("entry", "value"), _cases(ARRAYS, BAD_GAINS))
+def test_a_non_finite_array_is_one_error_everywhere(entry: str, value: Any) -> None:
+    call, name, error = ARRAYS[entry]
+    with pytest.raises(error, match=rf"^{name} must be finite, got \[") as info:
+        call(value)
+    assert info.value.name == name

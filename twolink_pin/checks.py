@@ -98,6 +98,20 @@ def integer(value: object, name: str, *, minimum: int, error: _ValueErrorClass =
     return int(value)
 
 
+def finite_array(value: ArrayLike, name: str, shape: tuple[int, ...] | None = None, *,
+                 error: _ValueErrorClass = StateError) -> FloatArray:
+    """A float array of finite numbers (of ``shape`` when given); the message shows the values."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise error(f"{name} must be an array of numbers, got {value!r:.60}", name=name, value=value) from err
+    if shape is not None and arr.shape != shape:
+        raise error(f"{name} must have shape {shape}, got shape {arr.shape}", name=name, value=arr.shape)
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} must be finite, got {arr.tolist()}", name=name, value=arr.tolist())
+    return arr
+
+
 def joint_vector(value: ArrayLike, name: str, joint_names: Sequence[str], *,
                  error: _ShapeErrorClass = StateError) -> FloatArray:
     """One finite number per joint, as a float array of shape ``(len(joint_names),)``;

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, integer, positive
+from ..checks import FloatArray, finite_array, integer, positive
 from ..errors import StateError
 from ..model.arm import Arm
 from ..simulation.trajectory import Trajectory
@@ -115,9 +115,7 @@ def _vec(x: ArrayLike, name: str, nv: int | None = None) -> FloatArray:
     if arr.ndim != 1 or (nv is not None and arr.shape[0] != nv):
         want = f"({nv},)" if nv is not None else "(nv,)"
         raise StateError(f"{name} must have shape {want}, got {arr.shape}", name=name, expected=want, value=arr.shape)
-    if not np.all(np.isfinite(arr)):
-        raise StateError(f"{name} must be finite, got {arr.tolist()}", name=name, value=arr.tolist())
-    return arr
+    return finite_array(arr, name)
 
 
 def _per_joint(x: ArrayLike, name: str, nv: int) -> FloatArray:
@@ -257,11 +255,9 @@ def pose_grid(bounds: ArrayLike, counts: int | Sequence[int], *, max_samples: in
         StateError: bad bounds or counts, or more than ``max_samples`` poses in all (the
             product of the counts, checked before anything is allocated).
     """
-    box = np.asarray(bounds, dtype=float)
+    box = finite_array(bounds, "bounds")
     if box.ndim != 2 or box.shape[1] != 2:
         raise StateError(f"pose grid bounds must have shape (nv, 2), got {box.shape}", name="bounds")
-    if not np.all(np.isfinite(box)):
-        raise StateError("pose grid bounds must be finite", name="bounds")
     if isinstance(counts, (str, bytes)) or not isinstance(counts, Iterable):
         n = [integer(counts, "counts", minimum=1)] * box.shape[0]  # one count for every joint
     else:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray
+from ..checks import FloatArray, finite_array
 from ..errors import ParameterError
 
 
@@ -47,8 +47,7 @@ def gain_matrix(value: ArrayLike, name: str, joint_names: Sequence[str], *, defi
     if arr.shape != (nv, nv):
         raise ParameterError(f"{name} must be a number, {nv} numbers or an ({nv}, {nv}) matrix [{unit}], got "
                              f"shape {arr.shape}", name=name, value=arr.tolist())
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite, got {arr.tolist()}", name=name, value=arr.tolist())
+    arr = finite_array(arr, name, error=ParameterError)
     if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12 * max(1.0, float(np.max(np.abs(arr))))):
         raise ParameterError(f"{name} must be symmetric, got {arr.tolist()}", name=name, value=arr.tolist())
     arr = 0.5 * (arr + arr.T)

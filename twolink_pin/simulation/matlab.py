@@ -65,7 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, positive
+from ..checks import FloatArray, finite_array, positive
 from ..errors import SolverError, StopIntegration, TwoLinkError, TwoLinkWarning
 
 OdeFunction = Callable[[float, FloatArray], ArrayLike]
@@ -325,8 +325,7 @@ def odearguments(tspan: ArrayLike, y0: ArrayLike, rtol: float, atol: float | Arr
     if times.size < 2:
         raise SolverError(f"ode45: tspan must have at least two times [t0, tfinal], got {times.size}",
                           name="tspan", value=times)
-    if not np.all(np.isfinite(times)):
-        raise SolverError("ode45: tspan must be finite", name="tspan", value=times)
+    finite_array(times, "tspan", error=SolverError)
     t0, tfinal = float(times[0]), float(times[-1])
     if t0 == tfinal:
         raise SolverError("ode45: the first and last times of tspan must differ", name="tspan", value=times)
@@ -337,8 +336,7 @@ def odearguments(tspan: ArrayLike, y0: ArrayLike, rtol: float, atol: float | Arr
     neq = y.size
     if neq == 0:
         raise SolverError("ode45: y0 is empty", name="y0")
-    if not np.all(np.isfinite(y)):
-        raise SolverError(f"ode45: y0 must be finite, got {y.tolist()}", name="y0", value=y)
+    finite_array(y, "y0", error=SolverError)
     if isinstance(quadrature, bool) or not isinstance(quadrature, (int, np.integer)) or not 0 <= quadrature < neq:
         raise SolverError(f"ode45: quadrature must be an integer in [0, {neq - 1}], got {quadrature!r}",
                           name="quadrature", value=quadrature)

@@ -13,10 +13,11 @@ import pinocchio as pin
 import scipy.integrate
 from numpy.typing import ArrayLike
 
-from ..checks import integer, joint_vector, positive, resolvable
+from ..checks import finite_array, integer, joint_vector, positive, resolvable
 from ..errors import SimulationError, SolverError, StateError, StopIntegration
 from ..model.arm import Arm
 from ..model.energy import Energy
+from ..model.passive import damping_torque, passive_torque, spring_energy, spring_torque
 from ..work import check_work
 from .matlab import ode45
 from .trajectory import Trajectory, TrajectoryMetadata
@@ -73,13 +74,11 @@ def _sample_times(t_final: float, samples: int | None, t_eval: ArrayLike | None)
         if np.size(t_eval) > MAX_SAMPLES:
             raise StateError(f"t_eval has {np.size(t_eval)} times, more than the {MAX_SAMPLES} samples a run may "
                              "return", name="t_eval", value=np.size(t_eval))
-        times = np.asarray(t_eval, dtype=float)
+        times = finite_array(t_eval, "t_eval")
         if times.ndim != 1 or times.size == 0:
             raise StateError(f"t_eval must be a non-empty 1-D array, got shape {times.shape}", name="t_eval")
-        if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_final:
-            raise StateError(
-                f"t_eval must be finite, strictly increasing and within [0, {t_final}] s", name="t_eval"
-            )
+        if np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_final:
+            raise StateError(f"t_eval must be strictly increasing and within [0, {t_final}] s", name="t_eval")
         return times
     if samples is None:
         needed = math.ceil(t_final / 0.01) + 1
@@ -473,9 +472,7 @@ def _right_hand_side(arm: Arm, torque: TorqueFunction | None) -> Callable[[float
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
         q, v = x[:nv], x[nv : 2 * nv]
         tau = input_torque(t, q, v)
-        passive = -k * (q - q_rest)
-        if has_damping:
-            passive -= d * v
+        passive = passive_torque(k, q_rest, d, q, v) if has_damping else spring_torque(k, q_rest, q)
         a = pin.aba(model, data, q, v, tau + passive if torque is not None else passive)
         out = np.empty_like(x)
         out[:nv] = v
@@ -649,10 +646,10 @@ def _assemble(
     model, data = arm.model, arm.model.createData()
     k, q_rest, d = arm.stiffness, arm.rest_angles, arm.damping
     for i in range(len(t)):
-        a[i] = pin.aba(model, data, q[i], v[i], tau[i] - k * (q[i] - q_rest) - d * v[i])
+        a[i] = pin.aba(model, data, q[i], v[i], tau[i] + spring_torque(k, q_rest, q[i]) + damping_torque(d, v[i]))
         kinetic[i] = pin.computeKineticEnergy(model, data, q[i], v[i])
         gravity[i] = pin.computePotentialEnergy(model, data, q[i])
-    spring = 0.5 * np.sum(k * (q - q_rest) ** 2, axis=1)
+    spring = np.sum(spring_energy(k, q_rest, q), axis=1)
     energy = Energy(kinetic, gravity, spring, kinetic + gravity + spring)
     return Trajectory(
         t=t, q=q, v=v, a=a, tau=tau, energy=energy,

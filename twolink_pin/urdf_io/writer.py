@@ -16,6 +16,7 @@ import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 
+from ..checks import nonnegative
 from ..errors import ParameterError
 from ..model.parameters import Spring, TwoLinkParameters
 
@@ -113,10 +114,8 @@ def twolink_urdf(
         if s is not None and not isinstance(s, Spring):
             raise ParameterError(f"springs[{JOINT_NAMES[i]}] must be a Spring, got {s!r}", name="springs")
     for i, d in enumerate(damping_list):
-        if d is not None and (not math.isfinite(float(d)) or float(d) < 0.0):
-            raise ParameterError(
-                f"damping[{JOINT_NAMES[i]}] must be finite and >= 0 N m s/rad, got {d!r}", name="damping"
-            )
+        if d is not None:
+            nonnegative(d, f"damping[{JOINT_NAMES[i]}]", "N m s/rad", error=ParameterError)
 
     root = ET.Element("robot", name=name)
     base = ET.SubElement(root, "link", name="base_link")

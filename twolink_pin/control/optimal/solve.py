@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike
 from ..._signals import held_signals
 from ...analysis.motions import Motion
 from ...analysis.torques import positive_part_integral
-from ...checks import FloatArray, integer, json_compatible, positive
+from ...checks import FloatArray, finite_array, integer, json_compatible, positive
 from ...errors import StateError
 from ...model.arm import Arm
 from ...model.energy import Energy
@@ -324,11 +324,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if initial_torques is None:
         us0 = [np.zeros(arm.nv) for _ in range(n)]
     else:
-        u0 = np.asarray(initial_torques, dtype=float)
-        if u0.shape != (n, arm.nv) or not np.all(np.isfinite(u0)):
-            raise StateError(f"initial_torques must be finite of shape ({n}, {arm.nv}), got {u0.shape}",
-                             name="initial_torques", value=u0.shape)
-        us0 = list(u0)
+        us0 = list(finite_array(initial_torques, "initial_torques", (n, arm.nv)))
     with held_signals():  # Ctrl-C or SIGTERM raised in Crocoddyl's calls of the Python model would abort
         xs0 = list(problem.rollout(us0))
         start = time.perf_counter()
