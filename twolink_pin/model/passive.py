@@ -92,26 +92,34 @@ def resolve_gravity(gravity: float) -> float:
     return nonnegative(gravity, "gravity", "m/s^2", error=ParameterError)
 
 
-def resolve_springs(joint_names: Sequence[str], base: Sequence[Spring], override: SpringsArg) -> list[Spring]:
-    """Per-joint springs: ``base`` with ``override`` applied (mapping or full sequence)."""
+def per_joint(what: str, joint_names: Sequence[str], base: Sequence[object],
+              override: Mapping[str, object] | Sequence[object] | None) -> list[object]:
+    """``base`` (one value per joint) with ``override`` applied: a mapping joint name ->
+    value changes only the joints it names, a sequence gives every joint."""
     out = list(base)
     if override is None:
         return out
     if isinstance(override, Mapping):
-        for name, spring in override.items():
+        for name in override:
             if name not in joint_names:
                 raise ParameterError(
-                    f"springs names unknown joint {name!r}; joints are {', '.join(joint_names)}", name=str(name)
+                    f"{what} names unknown joint {name!r}; joints are {', '.join(joint_names)}", name=str(name)
                 )
-            out[list(joint_names).index(name)] = _as_spring(name, spring)
+        for name, value in override.items():
+            out[list(joint_names).index(name)] = value
         return out
-    items = list(override)
+    items = list(np.atleast_1d(np.asarray(override, dtype=object)))
     if len(items) != len(joint_names):
         raise ParameterError(
-            f"springs must give {len(joint_names)} values (joints {', '.join(joint_names)}), got {len(items)}",
-            name="springs",
+            f"{what} must give {len(joint_names)} values (joints {', '.join(joint_names)}), got {len(items)}",
+            name=what,
         )
-    return [_as_spring(n, s) for n, s in zip(joint_names, items)]
+    return items
+
+
+def resolve_springs(joint_names: Sequence[str], base: Sequence[Spring], override: SpringsArg) -> list[Spring]:
+    """Per-joint springs: ``base`` with ``override`` applied (mapping or full sequence)."""
+    return [_as_spring(n, s) for n, s in zip(joint_names, per_joint("springs", joint_names, base, override))]
 
 
 def _as_spring(joint: str, spring: object) -> Spring:
@@ -128,26 +136,7 @@ def _as_spring(joint: str, spring: object) -> Spring:
 
 
 def resolve_damping(joint_names: Sequence[str], base: ArrayLike, override: DampingArg) -> FloatArray:
-    """Per-joint damping [N m s/rad]: ``base`` with ``override`` applied."""
-    out = np.array(base, dtype=float)
-    if override is None:
-        return out
-    if isinstance(override, Mapping):
-        pairs = list(override.items())
-        for name, _ in pairs:
-            if name not in joint_names:
-                raise ParameterError(
-                    f"damping names unknown joint {name!r}; joints are {', '.join(joint_names)}", name=str(name)
-                )
-    else:
-        values = list(np.atleast_1d(np.asarray(override, dtype=object)))
-        if len(values) != len(joint_names):
-            raise ParameterError(
-                f"damping must give {len(joint_names)} values (joints {', '.join(joint_names)}), got {len(values)}",
-                name="damping",
-            )
-        pairs = list(zip(joint_names, values))
-    for name, value in pairs:
-        out[list(joint_names).index(name)] = nonnegative(value, f"damping[{name}]", "N m s/rad",
-                                                         error=ParameterError)
-    return out
+    """Per-joint damping [N m s/rad]: ``base`` with ``override`` applied (mapping or full sequence)."""
+    values = per_joint("damping", joint_names, list(np.asarray(base, dtype=float)), override)
+    return np.array([nonnegative(d, f"damping[{n}]", "N m s/rad", error=ParameterError)
+                     for n, d in zip(joint_names, values)], dtype=float)

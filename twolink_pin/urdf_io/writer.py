@@ -19,29 +19,13 @@ from collections.abc import Mapping, Sequence
 from ..checks import nonnegative
 from ..errors import ParameterError
 from ..model.parameters import Spring, TwoLinkParameters
+from ..model.passive import per_joint
 
 JOINT_NAMES = ("joint1", "joint2")
 LINK_COLOURS = ((0.15, 0.39, 0.78, 1.0), (0.90, 0.45, 0.10, 1.0))
 BAR_WIDTH = 0.05  # [m], the thickness of each drawn bar (visual only)
 MARKER_RADIUS = 0.06  # [m]
 MARKER_LENGTH = 0.08  # [m]
-
-
-def _per_joint(name: str, values: Mapping | Sequence | None, n: int = 2) -> list:
-    if values is None:
-        return [None] * n
-    if isinstance(values, Mapping):
-        unknown = set(values) - set(JOINT_NAMES)
-        if unknown:
-            raise ParameterError(
-                f"{name} names unknown joint(s) {', '.join(sorted(unknown))}; expected {', '.join(JOINT_NAMES)}",
-                name=name,
-            )
-        return [values.get(j) for j in JOINT_NAMES]
-    values = list(values)
-    if len(values) != n:
-        raise ParameterError(f"{name} must give {n} values (one per joint), got {len(values)}", name=name)
-    return values
 
 
 def _numbers(*values: float) -> str:
@@ -108,14 +92,13 @@ def twolink_urdf(
         damping: Per joint viscous damping [N m s/rad], mapping or sequence of two.
         name: The ``<robot name>``.
     """
-    spring_list = _per_joint("springs", springs)
-    damping_list = _per_joint("damping", damping)
-    for i, s in enumerate(spring_list):
+    spring_list: list[Spring | None] = []
+    for joint, s in zip(JOINT_NAMES, per_joint("springs", JOINT_NAMES, [None, None], springs)):
         if s is not None and not isinstance(s, Spring):
-            raise ParameterError(f"springs[{JOINT_NAMES[i]}] must be a Spring, got {s!r}", name="springs")
-    for i, d in enumerate(damping_list):
-        if d is not None:
-            nonnegative(d, f"damping[{JOINT_NAMES[i]}]", "N m s/rad", error=ParameterError)
+            raise ParameterError(f"springs[{joint}] must be a Spring, got {s!r}", name="springs")
+        spring_list.append(s)
+    damping_list = [None if d is None else nonnegative(d, f"damping[{joint}]", "N m s/rad", error=ParameterError)
+                    for joint, d in zip(JOINT_NAMES, per_joint("damping", JOINT_NAMES, [None, None], damping))]
 
     root = ET.Element("robot", name=name)
     base = ET.SubElement(root, "link", name="base_link")
@@ -129,9 +112,8 @@ def twolink_urdf(
             (0.8, 0.1, 0.1, 1.0))
     _joint(root, "mount", "fixed", "base_link", "shoulder", rpy=(math.pi / 2.0, 0.0, 0.0))
     for i, (parent, child) in enumerate((("shoulder", "link1"), ("link1", "link2"))):
-        d = damping_list[i]
         _joint(root, JOINT_NAMES[i], "continuous", parent, child, xyz=(params.l1 if i else 0.0, 0.0, 0.0),
-               damping=None if d is None else float(d))
+               damping=damping_list[i])
     _joint(root, "tip_joint", "fixed", "link2", "tip", xyz=(params.l2, 0.0, 0.0))
     for joint_name, spring in zip(JOINT_NAMES, spring_list):
         if spring is None:
