@@ -25,6 +25,7 @@ from twolink_pin import (
     simulate,
     simulate_batch,
 )
+from twolink_pin.analysis.equilibria import find_equilibria
 from twolink_pin.analysis.motions import pose_grid, quintic
 from twolink_pin.control import JointPD, run_controller
 from twolink_pin.control.optimal.tasks import move
@@ -138,6 +139,7 @@ ARRAYS: dict[str, tuple[Callable[[Any], object], str, type]] = {
     "simulate t_eval": (lambda x: simulate(ARM, Q0, V0, 1.0, t_eval=[0.0, x]), "t_eval", StateError),
     "ode45 y0": (lambda x: ode45(lambda t, y: -y, [0.0, 1.0], [1.0, x]), "y0", SolverError),
     "ode45 tspan": (lambda x: ode45(lambda t, y: -y, [0.0, x], [1.0]), "tspan", SolverError),
+    "find_equilibria bounds": (lambda x: find_equilibria(ARM, bounds=[[0.0, x], [0.0, 1.0]]), "bounds", StateError),
     "solve_optimal initial_torques": (lambda x: _solve_with(np.full((4, 2), x)), "initial_torques", StateError),
 }
 

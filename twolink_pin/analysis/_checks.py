@@ -8,6 +8,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..checks import finite_array
 from ..errors import ParameterError, StateError
 from ..model.arm import Arm
 
@@ -40,8 +41,7 @@ def angle_box(arm: Arm, bounds: Sequence[Sequence[float]] | ArrayLike | None,
                 f"got shape {box.shape}",
                 name=name, expected=f"shape ({arm.nv}, 2)", value=box.shape,
             )
-    if not np.all(np.isfinite(box)):
-        raise StateError(f"{name} must be finite, got {box.tolist()}", name=name, value=box.tolist())
+    box = finite_array(box, name)
     for i, (lo, hi) in enumerate(box):
         if not lo < hi:
             raise StateError(
