@@ -56,14 +56,14 @@ def test_default_gravity_is_9_81() -> None:
 @pytest.mark.parametrize("name", ["l1", "l2", "m1", "m2"])
 @pytest.mark.parametrize("value", [0.0, -1.0])
 def test_non_positive_length_or_mass_is_refused(name: str, value: float) -> None:
-    with pytest.raises(ParameterError, match=rf"{name} must be > 0, got {value}") as info:
+    with pytest.raises(ParameterError, match=rf"{name} must be finite and > 0 (m|kg), got {value}") as info:
         TwoLinkParameters(**{**GOOD, name: value})
     assert info.value.name == name and info.value.value == value
 
 
 @pytest.mark.parametrize("name", ["I1", "I2", "g"])
 def test_negative_inertia_or_gravity_is_refused(name: str) -> None:
-    with pytest.raises(ParameterError, match=rf"{name} must be >= 0"):
+    with pytest.raises(ParameterError, match=rf"{name} must be finite and >= 0 "):
         TwoLinkParameters(**{**GOOD, name: -0.1})
 
 
@@ -75,7 +75,7 @@ def test_non_finite_values_are_refused(name: str, bad: float) -> None:
 
 
 def test_non_numeric_value_is_refused() -> None:
-    with pytest.raises(ParameterError, match="m1 must be a number, got 'heavy'"):
+    with pytest.raises(ParameterError, match=r"m1 must be a number \[kg\], got 'heavy'"):
         TwoLinkParameters(**{**GOOD, "m1": "heavy"})  # type: ignore[arg-type]
 
 
@@ -95,7 +95,7 @@ def test_replace_validates_and_names_unknown_fields() -> None:
     assert p.replace(m2=3.0).m2 == 3.0
     with pytest.raises(ParameterError, match="unknown parameter"):
         p.replace(mass=3.0)
-    with pytest.raises(ParameterError, match="m2 must be > 0"):
+    with pytest.raises(ParameterError, match="m2 must be finite and > 0 kg"):
         p.replace(m2=0.0)
 
 

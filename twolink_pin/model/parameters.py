@@ -11,7 +11,7 @@ import warnings
 from dataclasses import dataclass, fields
 from typing import Literal
 
-from ..checks import real
+from ..checks import nonnegative, positive, real
 from ..errors import ParameterError, PhysicsWarning
 from .passive import Spring  # noqa: F401 - its home is passive; importable from here as before
 
@@ -41,6 +41,12 @@ def inertia_reading(text: str) -> InertiaReading:
         name="inertia",
         value=text,
     )
+
+
+#: Each field's check and unit: lengths and masses > 0, inertias and gravity >= 0.
+_CHECKS = {"l1": (positive, "m"), "l2": (positive, "m"), "m1": (positive, "kg"), "m2": (positive, "kg"),
+           "lc1": (real, "m"), "lc2": (real, "m"), "I1": (nonnegative, "kg m^2"), "I2": (nonnegative, "kg m^2"),
+           "g": (nonnegative, "m/s^2")}
 
 
 @dataclass(frozen=True)
@@ -73,22 +79,8 @@ class TwoLinkParameters:
     g: float = 9.81
 
     def __post_init__(self) -> None:
-        for field in fields(self):
-            object.__setattr__(self, field.name, real(getattr(self, field.name), field.name, error=ParameterError))
-        for name in ("l1", "l2", "m1", "m2"):
-            if getattr(self, name) <= 0.0:
-                raise ParameterError(
-                    f"{name} must be > 0, got {getattr(self, name)!r}",
-                    name=name,
-                    value=getattr(self, name),
-                )
-        for name in ("I1", "I2", "g"):
-            if getattr(self, name) < 0.0:
-                raise ParameterError(
-                    f"{name} must be >= 0, got {getattr(self, name)!r}",
-                    name=name,
-                    value=getattr(self, name),
-                )
+        for name, (check, unit) in _CHECKS.items():
+            object.__setattr__(self, name, check(getattr(self, name), name, unit, error=ParameterError))
         for lc, length in (("lc1", "l1"), ("lc2", "l2")):
             if not 0.0 <= getattr(self, lc) <= getattr(self, length):
                 warnings.warn(
