@@ -11,9 +11,8 @@ import pytest
 from twolink_pin import TwoLinkParameters
 from twolink_pin.errors import SolverError
 from twolink_pin.reference import closed_form
-from twolink_pin.reproduce.forensics import printed_state_derivative
 from twolink_pin.simulation.compiled.ode45 import ode45_two_link
-from twolink_pin.simulation.compiled.two_link import derivative, derivative_printed, packed_parameters, packed_printed
+from twolink_pin.simulation.compiled.two_link import derivative, packed_parameters
 from twolink_pin.simulation.matlab import ode45
 
 
@@ -39,9 +38,6 @@ def test_the_compiled_derivative_is_the_closed_form_to_the_bit(rng):
         x = rng.normal(size=4)
         np.testing.assert_allclose(out[2:] if derivative(c, x, out) is None else None,
                                    closed_form.forward_dynamics(p, x[:2], x[2:], **passive), rtol=1e-12, atol=1e-12)
-        printed = printed_state_derivative(p)
-        derivative_printed(packed_printed(p), x, out)
-        np.testing.assert_array_equal(out, printed(0.0, x))
 
 
 @pytest.mark.parametrize("case", range(8))

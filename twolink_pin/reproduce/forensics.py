@@ -29,7 +29,7 @@ import numpy as np
 from ..model.parameters import INERTIA_READINGS, InertiaReading, TwoLinkParameters
 from ..reference import closed_form
 from ..simulation.compiled.ode45 import ode45_two_link
-from ..simulation.compiled.two_link import packed_parameters, packed_printed
+from ..simulation.compiled.two_link import derivative_printed, packed_parameters, packed_printed
 from ..simulation.motion import MATLAB_ODE45, simulate
 from .paper import (
     PAPER_SAMPLES,
@@ -65,22 +65,16 @@ def printed_state_derivative(p: TwoLinkParameters) -> OdeFunction:
     """``f(t, x)`` of the paper's eqs. (14)-(15) exactly as printed (no springs).
 
     They differ from the derived equations by the stray ``m2`` of erratum 2:
-    ``M11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 m2 l1 lc2 cos q2) + I1 + I2``.
+    ``M11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 m2 l1 lc2 cos q2) + I1 + I2``.  The equations
+    are written once, as the compiled :func:`~twolink_pin.simulation.compiled.two_link.derivative_printed`
+    the search's ode45 calls; this wraps it for one state at a time.
     """
-    cos, sin = math.cos, math.sin
+    constants = packed_printed(p)
 
     def f(_t: float, x: np.ndarray) -> np.ndarray:
-        q1, q2, v1, v2 = float(x[0]), float(x[1]), float(x[2]), float(x[3])
-        m11 = (p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.m2 * p.l1 * p.lc2 * cos(q2))
-               + p.I1 + p.I2)
-        m12 = p.m2 * p.lc2 * (p.l1 * cos(q2) + p.lc2) + p.I2
-        m22 = p.m2 * p.lc2 * p.lc2 + p.I2
-        h = p.m2 * p.l1 * p.lc2 * sin(q2)
-        rhs1 = 2 * h * v1 * v2 + h * v2 * v2 - p.m1 * p.g * p.lc1 * cos(q1) \
-            - p.m2 * p.g * (p.l1 * cos(q1) + p.lc2 * cos(q1 + q2))
-        rhs2 = -h * v1 * v1 - p.m2 * p.g * p.lc2 * cos(q1 + q2)
-        det = m11 * m22 - m12 * m12
-        return np.array([v1, v2, (m22 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det])
+        out = np.empty(4)
+        derivative_printed(constants, np.asarray(x, dtype=np.float64), out)
+        return out
 
     return f
 

@@ -106,8 +106,12 @@ def packed_printed(p: TwoLinkParameters) -> NDArray[np.float64]:
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 def derivative_printed(c: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """The paper's eqs. (14)-(15) as printed (stray m2 of erratum 2), no springs: the
-    operations of :func:`twolink_pin.reproduce.forensics.printed_state_derivative`."""
+    """The paper's eqs. (14)-(15) as printed (stray m2 of erratum 2), no springs: their one
+    copy (:func:`twolink_pin.reproduce.forensics.printed_state_derivative` calls it). It is
+    not a case of :func:`derivative` (M11's cos q2 term has 2 m2^2 l1 lc2 where M12's has
+    m2 l1 lc2, and the search compares the two floating-point forms), and it lives here,
+    not in the reproduction, because the ode45 kernel that calls it must share its file
+    (see the module docstring)."""
     m1, m2, l1, lc1, lc2, i1, i2, g = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
     q1, q2, v1, v2 = x[0], x[1], x[2], x[3]
     m11 = m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2 + 2 * m2 * l1 * lc2 * math.cos(q2)) + i1 + i2
