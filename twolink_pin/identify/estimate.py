@@ -15,34 +15,14 @@ singular value below :data:`EXCITATION_TOLERANCE` of the largest) the source arm
 value is kept, and the parameters in it are reported as not excited instead of being
 fitted from noise.
 
-**Noisy regressors.**  With derivatives from the Savitzky-Golay filter the accelerations
-carry the angle noise amplified (its variance ``sigma^2 |c^2|^2``, ``c^2`` the filter's
-acceleration kernel), and noise inside the regressor biases least squares towards
-zero (errors in variables; for the paper's arm at 1e-4 rad noise, 10 to 20 standard
-errors).  The regressor is linear in the accelerations, so the expected Gram of that
-noise is known and subtracted from the normal equations (bias-compensated least
-squares); the noise is estimated from what the smoothing removes.
-
-**Standard errors.**  First-order propagation of white angle noise through the filter
-and the torque residual (Pinocchio's RNEA derivatives at the estimate): the errors of
-samples whose windows overlap are correlated exactly as they are; plus the covariance of
-the compensation's own fluctuation (Gaussian fourth moments of the acceleration noise);
-for driven motions, plus white torque noise, its standard deviation estimated from what
-the same smoothing removes from the recorded torques (as the angle noise is from the
-angles: both signals are smooth, their noise is not).  With recorded
-(exact) derivatives, the ordinary least-squares covariance of the residual.  Not in
-them: the filter's bias (the signal beyond the cut-off is lost), small while the cut-off
-is well above the motion's bandwidth.
-
-**Free motions.**  Without a motor torque the equations are homogeneous: multiplying
-every mass, inertia, stiffness, damping and friction by the same factor gives the same
-motion, whatever the gravity.  Gravity's value sits inside the regressor: it fixes the
-*ratios* (between gravity loads and inertias, say), never the scale.  The scale is
-fixed by one known quantity whose torque is not a combination of the unknown columns:
-a spring's stiffness, a damping, a base parameter such as the first moment ``mx`` of
-the outer link, or all inertias known from the URDF (``inertia="source"``).  A known
-mass that is grouped with other parameters (``m[joint1]`` and ``m[joint2]`` of the
-planar arm) does not fix it, and is refused with the list of what would.
+Errors in variables (the filter's acceleration noise inside the regressor) are
+compensated by subtracting their expected Gram from the normal equations; the standard
+errors propagate the angle and torque noise, both estimated from what the smoothing
+removes (not the filter's own bias, small while the cut-off is well above the motion's
+bandwidth).  Without a motor torque the equations are homogeneous: one known quantity whose
+torque is not a combination of the unknown columns (a stiffness, a damping, a base
+parameter, or ``inertia="source"``) fixes the scale, and a known quantity that does not
+is refused naming what would.  docs/identify.md states the method and its coverage.
 """
 
 from __future__ import annotations

@@ -18,17 +18,10 @@ The effort reported is :math:`\int_0^T \lVert\tau\rVert^2 dt = h \sum_k \lVert u
 [N^2 m^2 s]; the motor energy (positive and absolute work [J]) comes from the replay by
 :func:`twolink_pin.simulate` (:func:`replay`).
 
-**Feedback.**  The solution carries the solver's own Riccati gains :math:`K_k` (Crocoddyl's
-``solver.K``, the gains of the linear-quadratic problem of the final iterate), and the
-replay plays, at each knot, :math:`u = u_k - K_k (x - x_k)` on the measured state :math:`x`
-(Crocoddyl's difference ``state.diff(x_k, x) = x - x_k``), held over the step.  Played open
-loop instead, the torques :math:`u_k` drift away by the transcription's RK4 error and the
-arm's sensitivity (unstable upright, say); with the gains the arm ends at the goal to the
-tolerance :data:`GOAL_TOLERANCE`.
-
-**Status.**  ``"solved"`` when FDDP met its stopping criterion *and* the solution's final
-state is within the goal tolerance (angles and velocities apart); else ``"missed the goal"``
-(a torque limit too weak, a move too short) or ``"not converged"``, with the reason.
+The solution carries the solver's Riccati gains ``K_k`` (``solver.K``): :func:`replay`
+plays ``u = u_k - K_k (x - x_k)`` at each knot, held over the step.  ``status`` is
+``"solved"`` when FDDP converged *and* the end is within :data:`GOAL_TOLERANCE`, else
+``"missed the goal"`` or ``"not converged"`` with the reason (docs/control.md).
 """
 
 from __future__ import annotations
