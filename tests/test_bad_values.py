@@ -70,6 +70,7 @@ STATE: dict[str, Callable[[Any], object]] = {
     "run_controller": lambda q: run_controller(ARM, _pd(), q, V0, 1.0, samples=3),
     "sweep": lambda q: grid_study(ARM, ["q2=0,1"], t_final=1.0, dt=0.01, q0=q),
     "optimal": lambda q: move(q, [1.0, 0.0], 1.0),
+    "quintic motion": lambda q: quintic(q, [0.0, 0.0], 1.0),
     "identify": lambda q: Recording(t=[0.0, 0.1, 0.2], q=[q, Q0, Q0], joint_names=ARM.joint_names),
 }
 #: Entry point -> a call taking the bad gain.
@@ -134,7 +135,6 @@ def _solve_with(u0: Any) -> object:
 
 #: Entry point -> a call taking a bad array: (the call, the array's name, the error class).
 ARRAYS: dict[str, tuple[Callable[[Any], object], str, type]] = {
-    "quintic q_start": (lambda x: quintic(x, [0.0, 0.0], 1.0), "q_start", StateError),
     "pose_grid bounds": (lambda x: pose_grid([[0.0, x], [0.0, 1.0]], 3), "bounds", StateError),
     "simulate t_eval": (lambda x: simulate(ARM, Q0, V0, 1.0, t_eval=[0.0, x]), "t_eval", StateError),
     "ode45 y0": (lambda x: ode45(lambda t, y: -y, [0.0, 1.0], [1.0, x]), "y0", SolverError),

@@ -112,6 +112,16 @@ def finite_array(value: ArrayLike, name: str, shape: tuple[int, ...] | None = No
     return arr
 
 
+def vector(value: ArrayLike, name: str, n: int | None = None, *, error: _ShapeErrorClass = StateError) -> FloatArray:
+    """:func:`joint_vector` where no arm names the joints: ``n`` finite numbers (or as
+    many as given; a number is one), the joints named q1, q2, ... in the message."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError) as err:
+        raise error(f"{name} must be a vector of numbers, got {value!r:.60}", name=name, value=value) from err
+    return joint_vector(arr, name, tuple(f"q{i + 1}" for i in range(arr.size if n is None else n)), error=error)
+
+
 def joint_vector(value: ArrayLike, name: str, joint_names: Sequence[str], *,
                  error: _ShapeErrorClass = StateError) -> FloatArray:
     """One finite number per joint, as a float array of shape ``(len(joint_names),)``;

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, finite_array, integer, positive
+from ..checks import FloatArray, finite_array, integer, positive, vector
 from ..errors import StateError
 from ..model.arm import Arm
 from ..simulation.trajectory import Trajectory
@@ -107,22 +107,9 @@ def trapezoid_weights(t: FloatArray) -> FloatArray:
     return w / (t[-1] - t[0])
 
 
-def _vec(x: ArrayLike, name: str, nv: int | None = None) -> FloatArray:
-    try:
-        arr = np.atleast_1d(np.asarray(x, dtype=float))
-    except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be a vector of numbers, got {x!r}", name=name, value=x) from err
-    if arr.ndim != 1 or (nv is not None and arr.shape[0] != nv):
-        want = f"({nv},)" if nv is not None else "(nv,)"
-        raise StateError(f"{name} must have shape {want}, got {arr.shape}", name=name, expected=want, value=arr.shape)
-    return finite_array(arr, name)
-
-
 def _per_joint(x: ArrayLike, name: str, nv: int) -> FloatArray:
-    arr = _vec(x, name)
-    if arr.shape[0] == 1:
-        return np.full(nv, arr[0])
-    return _vec(arr, name, nv)
+    arr = vector(x, name)
+    return np.full(nv, arr[0]) if arr.shape[0] == 1 else vector(arr, name, nv)
 
 
 #: Default largest number of samples (or poses) of a motion.
@@ -157,8 +144,8 @@ def quintic(q_start: ArrayLike, q_end: ArrayLike, duration: float, samples: int 
         StateError: non-finite angles, a duration that is not > 0 or whose peak rates
             overflow, or ``samples`` not in 2..``max_samples``.
     """
-    qa = _vec(q_start, "q_start")
-    qb = _vec(q_end, "q_end", qa.shape[0])
+    qa = vector(q_start, "q_start")
+    qb = vector(q_end, "q_end", qa.shape[0])
     duration = positive(duration, "duration", "s")
     n = _samples(samples, max_samples)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -188,7 +175,7 @@ def sinusoid(centre: ArrayLike, amplitude: ArrayLike, frequency_hz: ArrayLike, d
         StateError: non-finite inputs, a negative frequency, peak rates that overflow, or
             more than ``max_samples`` samples (given, or needed by the default).
     """
-    c = _vec(centre, "centre")
+    c = vector(centre, "centre")
     nv = c.shape[0]
     amp = _per_joint(amplitude, "amplitude", nv)
     f = _per_joint(frequency_hz, "frequency_hz", nv)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...checks import FloatArray, joint_vector, positive
+from ...checks import FloatArray, positive, vector
 from ...errors import ParameterError, StateError
 from ...numbers import parse_number
 
@@ -43,24 +43,14 @@ class Task:
         return self.x_start.shape[0] // 2
 
 
-def _angles(x: ArrayLike, name: str, nv: int | None = None) -> FloatArray:
-    """One finite angle [rad] per joint (``nv`` of them, or as many as given), as ``checks.joint_vector`` reads it."""
-    try:
-        arr = np.atleast_1d(np.asarray(x, dtype=float))
-    except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be a vector of numbers [rad], got {x!r}", name=name, value=x) from err
-    n = arr.size if nv is None else nv
-    return joint_vector(arr, name, tuple(f"q{i + 1}" for i in range(n)))
-
-
 def move(q_start: ArrayLike, q_end: ArrayLike, duration: float) -> Task:
     """A rest-to-rest move from ``q_start`` to ``q_end`` [rad] in ``duration`` [s].
 
     Raises:
         StateError: non-finite angles, different lengths, or a duration that is not > 0.
     """
-    qa = _angles(q_start, "q_start")
-    qb = _angles(q_end, "q_end", qa.size)
+    qa = vector(q_start, "q_start")
+    qb = vector(q_end, "q_end", qa.size)
     if qa.shape != qb.shape:
         raise StateError(f"q_start has {qa.size} angles and q_end {qb.size}", name="q_end", value=qb.tolist())
     t = positive(duration, "duration", "s")
