@@ -47,7 +47,7 @@ def test_info_says_why_an_arm_takes_pinocchio(capsys) -> None:
         (["info", "missing.urdf"], "missing.urdf: no such file"),
         (["info", "erd:nope"], "erd:nope: no such robot"),
         (["info", "paper", "--spring", "joint1"], "expected JOINT=K"),
-        (["info", "paper", "--spring", "joint1=-4"], "spring stiffness must be >= 0"),
+        (["info", "paper", "--spring", "joint1=-4"], "stiffness must be finite and >= 0"),
         (["info", "paper", "--damping", "joint3=1"], "damping names unknown joint 'joint3'"),
         (["info", "paper", "--gravity", "down"], "--gravity: 'down' is not a number"),
         (["info", "paper:hollow"], "inertia reading must be one of"),

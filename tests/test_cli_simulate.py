@@ -51,7 +51,7 @@ def test_springs_damping_gravity_and_solver_reach_the_run(tmp_path, capsys):
         (["paper", "--samples", "1.5", "--out", "{tmp}/r.npz"], "--samples: '1.5' is not an integer"),
         (["paper", "--t-final", "-1", "--out", "{tmp}/r.npz"], "t_final must be finite and > 0"),
         (["paper", "--spring", "elbow=3", "--out", "{tmp}/r.npz"], "unknown joint 'elbow'"),
-        (["paper", "--spring", "joint1=-3", "--out", "{tmp}/r.npz"], "spring stiffness must be >= 0"),
+        (["paper", "--spring", "joint1=-3", "--out", "{tmp}/r.npz"], "stiffness must be finite and >= 0"),
         (["paper:heavy", "--out", "{tmp}/r.npz"], "inertia reading must be one of"),
         (["{tmp}/missing.urdf", "--out", "{tmp}/r.npz"], "missing.urdf: no such file"),
         (["paper", "--out", "{tmp}/nodir/r.npz"], "does not exist"),

@@ -100,7 +100,7 @@ def test_replace_validates_and_names_unknown_fields() -> None:
 
 
 def test_spring_refuses_negative_stiffness() -> None:
-    with pytest.raises(ParameterError, match=r"spring stiffness must be >= 0 N m/rad, got -1.0"):
+    with pytest.raises(ParameterError, match=r"stiffness must be finite and >= 0 N m/rad, got -1.0"):
         Spring(-1.0)
 
 

@@ -65,14 +65,8 @@ class Spring:
     rest_angle: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "stiffness", real(self.stiffness, "stiffness", error=ParameterError))
-        object.__setattr__(self, "rest_angle", real(self.rest_angle, "rest_angle", error=ParameterError))
-        if self.stiffness < 0.0:
-            raise ParameterError(
-                f"spring stiffness must be >= 0 N m/rad, got {self.stiffness!r}",
-                name="stiffness",
-                value=self.stiffness,
-            )
+        object.__setattr__(self, "stiffness", nonnegative(self.stiffness, "stiffness", "N m/rad", error=ParameterError))
+        object.__setattr__(self, "rest_angle", real(self.rest_angle, "rest_angle", "rad", error=ParameterError))
 
     def torque(self, q: float) -> float:
         """Spring torque on the joint at angle ``q`` [rad], in [N m]."""
