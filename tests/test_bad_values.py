@@ -150,3 +150,15 @@ def test_a_non_finite_array_is_one_error_everywhere(entry: str, value: Any) -> N
     with pytest.raises(error, match=rf"^{name} must be finite, got \[") as info:
         call(value)
     assert info.value.name == name
+
+
+def test_a_spring_torque_that_overflows_is_named_before_the_run() -> None:
+    """k (q - q0) past float64's range: the batch's step check names the joint and the
+    stiffness instead of calling the torque it computed a bad input ``tau``."""
+    arm = load_arm(TwoLinkParameters.paper(), springs=[Spring(1.7e308, 0.0), Spring(0.0, 0.0)])
+    assert "torques overflow float64" in arm.fast_path  # the load's proof says why it takes Pinocchio
+    with pytest.raises(StateError, match=r"overflows float64 at joint\(s\) joint1: stiffness \[1\.7e\+308"):
+        simulate_batch(arm, [[1.5, 0.2]], [[0.0, 0.0]], t_final=1.0, dt=1e-3)
+    # The same proof passes a stiff spring whose torques stay finite.
+    assert load_arm(TwoLinkParameters.paper(), springs=[Spring(1e300, 0.0), Spring(0.0, 0.0)]).fast_path.startswith(
+        "compiled")

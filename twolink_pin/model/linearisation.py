@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, joint_vector
+from ..errors import StateError
 from .arm import Arm
 from .statics import static_residual
 
@@ -80,7 +81,14 @@ def linearise(arm: Arm, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike
     q = joint_vector(q, "q", arm.joint_names)
     v = np.zeros(arm.nv) if v is None else joint_vector(v, "v", arm.joint_names)
     if tau is None:
-        tau = static_residual(arm, q)  # G(q) + K (q - q0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            tau = static_residual(arm, q)  # G(q) + K (q - q0)
+        overflowing = [name for name, t in zip(arm.joint_names, tau, strict=True) if not np.isfinite(t)]
+        if overflowing:
+            raise StateError(
+                f"the torque that holds the arm still at q = {q.tolist()} rad, G(q) + K (q - q0), overflows "
+                f"float64 at joint(s) {', '.join(overflowing)}: stiffness {arm.stiffness.tolist()} N m/rad",
+                name="q", value=q.tolist())
     else:
         tau = joint_vector(tau, "tau", arm.joint_names)
     da_dq, da_dv, minv = arm.forward_dynamics_derivatives(q, v, tau)

@@ -257,7 +257,12 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
         v = rng.uniform(-2.0, 2.0, 2)
         tau = rng.uniform(-1.0, 1.0, 2) * (1.0 + abs(c.g1) + abs(c.g2))
         for torque in (np.zeros(2), tau):
-            reference: FloatArray = pin.aba(model, data, q, v, torque + spring_torque(k, r, q) + damping_torque(d, v))
+            with np.errstate(over="ignore", invalid="ignore"):
+                passive = spring_torque(k, r, q) + damping_torque(d, v)
+            if not np.all(np.isfinite(passive)):
+                return (f"pinocchio: the spring and damping torques overflow float64 at q = {q.tolist()} rad, "
+                        f"v = {v.tolist()} rad/s (stiffness {k.tolist()} N m/rad, damping {d.tolist()} N m s/rad)")
+            reference: FloatArray = pin.aba(model, data, q, v, torque + passive)
             try:
                 ours = accelerations(c, float(q[0]), float(q[1]), float(v[0]), float(v[1]), float(torque[0]),
                                      float(torque[1]))
