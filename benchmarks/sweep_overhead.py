@@ -67,8 +67,9 @@ def _load() -> float:
     return os.getloadavg()[0]
 
 
-def measure(n: int, t_final: float, dt: float, inertia: InertiaReading, chunk: int | None, springs: tuple[float, float] | None,
-            workers: tuple[int, ...], png: Path | None, keep_store: Path | None, repeat: int = 1) -> dict:
+def measure(n: int, t_final: float, dt: float, inertia: InertiaReading, chunk: int | None,
+            springs: tuple[float, float] | None, workers: tuple[int, ...], png: Path | None, keep_store: Path | None,
+            repeat: int = 1) -> dict:
     """Time direct / sweep runs ``repeat`` times, alternating, and keep the best of each
     (the machine is shared: the minimum is the least disturbed run)."""
     params = TwoLinkParameters.paper(inertia)
