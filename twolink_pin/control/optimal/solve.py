@@ -18,17 +18,10 @@ The effort reported is :math:`\int_0^T \lVert\tau\rVert^2 dt = h \sum_k \lVert u
 [N^2 m^2 s]; the motor energy (positive and absolute work [J]) comes from the replay by
 :func:`twolink_pin.simulate` (:func:`replay`).
 
-**Feedback.**  The solution carries the solver's own Riccati gains :math:`K_k` (Crocoddyl's
-``solver.K``, the gains of the linear-quadratic problem of the final iterate), and the
-replay plays, at each knot, :math:`u = u_k - K_k (x - x_k)` on the measured state :math:`x`
-(Crocoddyl's difference ``state.diff(x_k, x) = x - x_k``), held over the step.  Played open
-loop instead, the torques :math:`u_k` drift away by the transcription's RK4 error and the
-arm's sensitivity (unstable upright, say); with the gains the arm ends at the goal to the
-tolerance :data:`GOAL_TOLERANCE`.
-
-**Status.**  ``"solved"`` when FDDP met its stopping criterion *and* the solution's final
-state is within the goal tolerance (angles and velocities apart); else ``"missed the goal"``
-(a torque limit too weak, a move too short) or ``"not converged"``, with the reason.
+The solution carries the solver's Riccati gains ``K_k`` (``solver.K``): :func:`replay`
+plays ``u = u_k - K_k (x - x_k)`` at each knot, held over the step.  ``status`` is
+``"solved"`` when FDDP converged *and* the end is within :data:`GOAL_TOLERANCE`, else
+``"missed the goal"`` or ``"not converged"`` with the reason (docs/control.md).
 """
 
 from __future__ import annotations
@@ -44,7 +37,7 @@ from numpy.typing import ArrayLike
 from ..._signals import held_signals
 from ...analysis.motions import Motion
 from ...analysis.torques import positive_part_integral
-from ...checks import FloatArray, integer, json_compatible, positive
+from ...checks import FloatArray, finite_array, integer, json_compatible, positive
 from ...errors import StateError
 from ...model.arm import Arm
 from ...model.energy import Energy
@@ -324,11 +317,7 @@ def solve_optimal(arm: Arm, task: Task, *, knots: int | None = None, torque_limi
     if initial_torques is None:
         us0 = [np.zeros(arm.nv) for _ in range(n)]
     else:
-        u0 = np.asarray(initial_torques, dtype=float)
-        if u0.shape != (n, arm.nv) or not np.all(np.isfinite(u0)):
-            raise StateError(f"initial_torques must be finite of shape ({n}, {arm.nv}), got {u0.shape}",
-                             name="initial_torques", value=u0.shape)
-        us0 = list(u0)
+        us0 = list(finite_array(initial_torques, "initial_torques", (n, arm.nv)))
     with held_signals():  # Ctrl-C or SIGTERM raised in Crocoddyl's calls of the Python model would abort
         xs0 = list(problem.rollout(us0))
         start = time.perf_counter()
