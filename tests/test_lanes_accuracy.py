@@ -70,7 +70,7 @@ def test_a_motion_past_the_sin_and_cos_range_runs_again_on_libm_and_agrees(metho
     arm = load_arm(TwoLinkParameters.paper("slender-rod"))
     q0 = np.array([[LANE_TRIG_BOUND - 50.0, 0.3], [0.1, 0.2], [-LANE_TRIG_BOUND + 0.5, 0.0]])
     v0 = np.array([[1000.0, 0.0], [0.0, 0.0], [-1000.0, 0.0]])
-    kw = dict(dt=1e-3, samples=3, method=method, progress=False)
+    kw = dict(dt=1e-3 if method == "rk4" else 1e-5, samples=3, method=method, progress=False)  # 1 rad a step: RK4 only
     ours = simulate_batch(arm, q0, v0, 0.1, backend="compiled", **kw)
     ref = simulate_batch(arm, q0, v0, 0.1, backend="closed-form", **kw)
     assert np.all(np.abs(ours.q[-1, [0, 2], 0]) > LANE_TRIG_BOUND)  # they did cross
