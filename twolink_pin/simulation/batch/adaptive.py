@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -121,19 +121,27 @@ def _initial_steps(rates: _Rates, rows: np.ndarray, y: np.ndarray, f: np.ndarray
     return np.minimum.reduce([100 * h0, h1, np.full_like(h0, t_bound), np.full_like(h0, max_step)]), ok
 
 
+class AdaptiveSettings(NamedTuple):
+    """The run of :func:`integrate_dop853`: end time [s] (> 0), relative tolerance (at least
+    SciPy's floor of 100 machine epsilons), absolute tolerance, largest step [s], and the
+    evaluations after which a motion stops (:data:`WORK_LIMIT`)."""
+
+    t_final: float
+    rtol: float
+    atol: float
+    max_step: float = math.inf
+    max_nfev: int = 10**7
+
+
 def integrate_dop853(
     engine: _Accelerating,
     nv: int,
     damping: np.ndarray,
     x0: np.ndarray,
-    t_final: float,
     times: np.ndarray,
+    settings: AdaptiveSettings,
     *,
-    rtol: float,
-    atol: float,
     tau: np.ndarray | None = None,
-    max_step: float = np.inf,
-    max_nfev: int = 10**7,
 ) -> AdaptiveRun:
     """DOP853 per motion from the states ``x0 (B, 2 nv + 2)`` over [0, ``t_final``] s.
 
@@ -142,21 +150,17 @@ def integrate_dop853(
         nv: Joints.
         damping: ``(nv,)`` [N m s/rad], for the dissipated-energy ledger.
         x0: Initial states ``[q, v, dissipated, work]``.
-        t_final: End time [s] (> 0).
-        times: Sorted sample times [s] in [0, t_final].
-        rtol: Relative tolerance (at least SciPy's floor of 100 machine epsilons).
-        atol: Absolute tolerance.
+        times: Sorted sample times [s] in [0, ``settings.t_final``].
+        settings: End time, tolerances, largest step and evaluation limit.
         tau: ``(B, nv)`` constant input torques [N m], or ``None``.
-        max_step: Largest step [s].
-        max_nfev: Evaluations after which a motion stops (:data:`WORK_LIMIT`).
     """
     with np.errstate(all="ignore"):  # a motion that blows up is reported in its status
-        return _integrate(engine, nv, damping, x0, t_final, times, rtol, atol, tau, max_step, max_nfev)
+        return _integrate(engine, nv, damping, x0, times, settings, tau)
 
 
-def _integrate(engine: _Accelerating, nv: int, damping: np.ndarray, x0: np.ndarray, t_final: float,
-               times: np.ndarray, rtol: float, atol: float, tau: np.ndarray | None, max_step: float,
-               max_nfev: int) -> AdaptiveRun:
+def _integrate(engine: _Accelerating, nv: int, damping: np.ndarray, x0: np.ndarray, times: np.ndarray,
+               settings: AdaptiveSettings, tau: np.ndarray | None) -> AdaptiveRun:
+    t_final, rtol, atol, max_step, max_nfev = settings
     b_total, n = x0.shape
     rates = _Rates(engine, nv, damping, tau)
     out = np.full((times.size, b_total, n), np.nan)
@@ -247,19 +251,31 @@ def _integrate(engine: _Accelerating, nv: int, damping: np.ndarray, x0: np.ndarr
         t_old, y_old, f_old, h_good = tr[accept], yr[accept], fr[accept], h[accept]
         y_good, f_good = y_new[accept], kr[accept, :, _STAGES]
         t[good], y[good], f[good] = t_new[accept], y_good, f_good
-        _sample(rates, good, kr[accept], t_old, y_old, f_old, h_good, t_new[accept], y_good, f_good, times,
+        _sample(rates, good, kr[accept], _Step(t_old, y_old, f_old, h_good, t_new[accept], y_good, f_good), times,
                 next_sample, out, nfev, status)
         status[good[(t[good] == t_final) & (status[good] == RUNNING)]] = FINISHED
     return AdaptiveRun(x=out, status=status, t_stop=t, nfev=nfev, steps=steps, rejected=rejected_count,
                        rounds=rounds, evaluations=(rates.calls, rates.rows))
 
 
-def _sample(rates: _Rates, rows: np.ndarray, k: np.ndarray, t_old: np.ndarray, y_old: np.ndarray,
-            f_old: np.ndarray, h: np.ndarray, t_new: np.ndarray, y_new: np.ndarray, f_new: np.ndarray,
-            times: np.ndarray, next_sample: np.ndarray, out: np.ndarray, nfev: np.ndarray,
-            status: np.ndarray) -> None:
+class _Step(NamedTuple):
+    """The steps just accepted, one row a motion: start time [s], state and rate, step [s],
+    end time [s], state and rate."""
+
+    t_old: np.ndarray
+    y_old: np.ndarray
+    f_old: np.ndarray
+    h: np.ndarray
+    t_new: np.ndarray
+    y_new: np.ndarray
+    f_new: np.ndarray
+
+
+def _sample(rates: _Rates, rows: np.ndarray, k: np.ndarray, step: _Step, times: np.ndarray,
+            next_sample: np.ndarray, out: np.ndarray, nfev: np.ndarray, status: np.ndarray) -> None:
     """The samples that fall in the steps just taken by ``rows``: the step's end where a
     time is on it, else SciPy's DOP853 dense output (3 more stages, as SciPy builds it)."""
+    t_old, y_old, f_old, h, t_new, y_new, f_new = step
     due = next_sample[rows] < times.size
     due[due] = times[next_sample[rows[due]]] <= t_new[due]
     if not np.any(due):
@@ -318,19 +334,16 @@ def simulate_adaptive(
     q_all: np.ndarray,
     v_all: np.ndarray,
     torque: np.ndarray | None,
-    t_final: float,
     samples: int,
+    settings: AdaptiveSettings,
     *,
-    rtol: float,
-    atol: float,
     backend: str,
     threads: int | None,
-    max_step: float = np.inf,
-    max_nfev: int = 10**7,
 ) -> BatchTrajectory:
     """:func:`~twolink_pin.simulation.batch.simulate_batch` with ``method="dop853"`` (arguments checked there)."""
     from .backends import CompiledBackend, make_backend
 
+    t_final, rtol, atol, max_step, max_nfev = settings
     b_total, nv = q_all.shape
     if backend == "auto":
         backend = "pinocchio" if not arm.is_planar_two_link else "compiled" if torque is None else "closed-form"
@@ -349,8 +362,7 @@ def simulate_adaptive(
         status = code + 1  # the kernel's codes start at FINISHED
         steps = None
     else:
-        run = integrate_dop853(engine, nv, arm.damping, x0, t_final, times, rtol=rtol, atol=atol, tau=torque,
-                               max_step=max_step, max_nfev=max_nfev)
+        run = integrate_dop853(engine, nv, arm.damping, x0, times, settings, tau=torque)
         x, status, nfev, steps = run.x, run.status, run.nfev, run.steps
     q, v = x[:, :, :nv], x[:, :, nv : 2 * nv]
     finite = (status == FINISHED) & np.all(np.isfinite(x[-1]), axis=1)

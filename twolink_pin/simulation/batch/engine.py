@@ -17,7 +17,7 @@ from ...model.arm import Arm
 from ...model.energy import Energy
 from ...work import check_work
 from ..time_step import check_time_step
-from .adaptive import ADAPTIVE_METHODS, simulate_adaptive
+from .adaptive import ADAPTIVE_METHODS, AdaptiveSettings, simulate_adaptive
 from .backends import (
     CLOSED_FORM_MIN_ROWS_PER_THREAD,
     ClosedFormBackend,
@@ -334,9 +334,8 @@ def _adaptive(arm: Arm, q_all: np.ndarray, v_all: np.ndarray, t_final: float, *,
     rtol = max(float(rtol), 100 * float(np.finfo(float).eps))  # SciPy's floor
     check_output_memory(samples, q_all.shape[0], arm.nv)
     torque = _torques(arm, tau, q_all.shape[0])
-    return simulate_adaptive(arm, q_all, v_all, torque, t_final, int(samples), rtol=float(rtol),
-                             atol=float(atol), backend=backend, threads=threads,
-                             max_nfev=integer(max_nfev, "max_nfev", minimum=1))
+    settings = AdaptiveSettings(t_final, float(rtol), float(atol), max_nfev=integer(max_nfev, "max_nfev", minimum=1))
+    return simulate_adaptive(arm, q_all, v_all, torque, int(samples), settings, backend=backend, threads=threads)
 
 
 def _simulate_compiled(
