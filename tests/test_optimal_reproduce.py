@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from twolink_pin.reproduce import SECTIONS, optimal_motions
+from twolink_pin.reproduce import optimal_motions
+from twolink_pin.reproduce.runner import SECTIONS
 from twolink_pin.reproduce.runs import Context
 
 

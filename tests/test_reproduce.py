@@ -19,8 +19,8 @@ from twolink_pin.analysis.lyapunov import horizon, largest_lyapunov_exponent, va
 from twolink_pin.cli import main
 from twolink_pin.reference import closed_form
 from twolink_pin.reproduce import report as report_section
-from twolink_pin.reproduce import reproduce
 from twolink_pin.reproduce.errata import WRONG_SIGN_T_FINAL
+from twolink_pin.reproduce.runner import reproduce
 from twolink_pin.reproduce.runs import SPRING_SETS, ZERO_REST_SPRINGS
 from twolink_pin.simulation.matlab import ode45
 

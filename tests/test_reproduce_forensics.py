@@ -12,8 +12,9 @@ import pytest
 from twolink_pin import TwoLinkParameters
 from twolink_pin.errors import OutputPathError
 from twolink_pin.reference import closed_form
-from twolink_pin.reproduce import chaos, errata, forensics, report, reproduce, verdict
+from twolink_pin.reproduce import chaos, errata, forensics, report
 from twolink_pin.reproduce.paper import paper_energy_inconsistency
+from twolink_pin.reproduce.runner import reproduce, verdict
 
 PAPER = forensics.paper_numbers()
 

@@ -29,7 +29,7 @@ def report_sections() -> list:
     The 3D views come from the viewer package, which depends on the library (never the
     reverse), so they are plugged in here rather than in the library's own list.
     """
-    from ..reproduce import SECTIONS
+    from ..reproduce.runner import SECTIONS
     from ..viz import reproduce_views
 
     return [*SECTIONS, ("views", reproduce_views.section)]
@@ -37,7 +37,7 @@ def report_sections() -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Redo the paper's run and write the report and its figures into --out; exit status 0."""
-    from ..reproduce import DEFAULT_OUT, reproduce
+    from ..reproduce.runner import DEFAULT_OUT, reproduce
 
     def tell(message: str) -> None:
         if not args.quiet:
