@@ -218,3 +218,19 @@ def test_damping_ratio_matches_the_decay_of_a_simulated_oscillation():
     slope = np.polyfit(run.t[peaks], np.log(x[peaks]), 1)[0]
     assert -slope == pytest.approx(sigma, rel=5e-3)
     assert mode.damping_ratio == pytest.approx(sigma / abs(mode.eigenvalue))
+
+
+def test_a_conjugate_pair_is_advised_once_and_an_unpaired_member_is_kept() -> None:
+    """The step advice of a real matrix's eigenvalues is that of their upper members:
+    |R(conj z)| = |R(z)|, so leaving the lower member of each pair out changes nothing,
+    while a lone lower eigenvalue (no conjugate given) still counts."""
+    from twolink_pin.simulation.time_step import advice_from_eigenvalues
+
+    pairs = advice_from_eigenvalues([-0.1 + 30j, -0.1 - 30j, -2 + 5j, -2 - 5j])
+    upper = advice_from_eigenvalues([-0.1 + 30j, -2 + 5j])
+    lone = advice_from_eigenvalues([-0.1 - 30j, -2 + 5j])
+    assert (pairs.max_stable_step, pairs.accurate_step) == (upper.max_stable_step, upper.accurate_step)
+    assert (lone.max_stable_step, lone.accurate_step) == (upper.max_stable_step, upper.accurate_step)
+    assert lone.limiting_eigenvalue == -0.1 - 30j
+    # Independent: on the imaginary axis RK4 is stable up to |h lambda| = 2 sqrt(2).
+    assert advice_from_eigenvalues([30j, -30j]).max_stable_step == pytest.approx(2 * 2**0.5 / 30, rel=1e-12)

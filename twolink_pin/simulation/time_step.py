@@ -130,6 +130,11 @@ def advice_from_eigenvalues(eigenvalues: ArrayLike, accuracy: float = 1e-3,
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
     scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
     nonzero = lam[np.abs(lam) > 1e-12 * scale]
+    # A conjugate pair has one stable step and one period error (|R(conj z)| = |R(z)|):
+    # a lower member whose conjugate is present is left out (a real matrix's eigenvalues
+    # come in exact pairs, which halves the work of the batch's step check).
+    lower = nonzero.imag < 0.0
+    nonzero = nonzero[~lower | ~np.isin(np.conj(nonzero), nonzero[~lower])]
     stable_step, limiting = math.inf, None
     for z in nonzero:
         if z.real > 1e-9 * abs(z):
