@@ -131,11 +131,18 @@ def test_a_store_created_meanwhile_by_another_sweep_is_joined(tmp_path, monkeypa
 
 
 def test_signals_are_held_across_a_native_call_and_sent_after():
+    # Python's own Ctrl-C handler, whatever the test run inherited: a run started in the
+    # background by a shell without job control has SIGINT ignored, which held_signals
+    # rightly leaves alone.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
     order = []
-    with pytest.raises(KeyboardInterrupt):
-        with held_signals():
-            os.kill(os.getpid(), signal.SIGINT)
-            order.append("the block went on")
-        order.append("not reached: the signal acts on leaving")
-    assert order == ["the block went on"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with held_signals():
+                os.kill(os.getpid(), signal.SIGINT)
+                order.append("the block went on")
+            order.append("not reached: the signal acts on leaving")
+        assert order == ["the block went on"]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, inherited)

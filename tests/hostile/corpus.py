@@ -34,6 +34,7 @@ import multiprocessing
 import os
 import re
 import resource
+import signal
 import subprocess
 import sys
 import tempfile
@@ -245,6 +246,18 @@ def _popen_stdout(mode: str) -> tuple[Any, Callable[[], None] | None]:
     return subprocess.PIPE, None
 
 
+def _default_disposition(signum: int, then: Callable[[], None] | None) -> Callable[[], None]:
+    """A ``preexec_fn`` that gives ``signum`` its default action in the child (a run
+    started in the background without job control inherits SIGINT ignored, and the
+    program rightly keeps a signal its parent ignored), then runs ``then``."""
+    def reset() -> None:
+        signal.signal(signum, signal.SIG_DFL)
+        if then is not None:
+            then()
+
+    return reset
+
+
 def _try_cli(call: CliCall, folder: Path, ceiling: float) -> tuple[str, str]:
     """Run a command line as a process; classify its exit, stderr and time."""
     env = dict(os.environ, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
@@ -254,6 +267,8 @@ def _try_cli(call: CliCall, folder: Path, ceiling: float) -> tuple[str, str]:
         else:
             env.pop(key, None)
     stdout, before_exec = _popen_stdout(call.stdout)
+    if call.signal is not None:  # the signal sent acts as on a terminal, even if this run inherited it ignored
+        before_exec = _default_disposition(call.signal[1], before_exec)
     proc = subprocess.Popen([sys.executable, "-m", "twolink_pin.cli", *call.argv], cwd=folder, env=env,
                             stdin=subprocess.PIPE, stdout=stdout, stderr=subprocess.PIPE, text=True,
                             errors="replace", preexec_fn=before_exec)
