@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..checks import FloatArray
 from .parameters import TwoLinkParameters
-from .passive import damping_torque, spring_torque
+from .passive import passive_torque
 
 #: Largest relative difference of :func:`accelerations` from Pinocchio's ABA that
 #: :func:`prove` accepts.
@@ -258,7 +258,7 @@ def prove(c: PlanarTwoLink, model: pin.Model, *, states: int = PROOF_STATES) -> 
         tau = rng.uniform(-1.0, 1.0, 2) * (1.0 + abs(c.g1) + abs(c.g2))
         for torque in (np.zeros(2), tau):
             with np.errstate(over="ignore", invalid="ignore"):
-                passive = spring_torque(k, r, q) + damping_torque(d, v)
+                passive = passive_torque(k, r, d, q, v)
             if not np.all(np.isfinite(passive)):
                 return (f"pinocchio: the spring and damping torques overflow float64 at q = {q.tolist()} rad, "
                         f"v = {v.tolist()} rad/s (stiffness {k.tolist()} N m/rad, damping {d.tolist()} N m s/rad)")

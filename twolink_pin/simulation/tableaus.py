@@ -51,21 +51,21 @@ DOP853 = DOP853Tableau(a=_array(_coefficients.A), b=_array(_coefficients.B), nod
 
 class ButcherTableau(NamedTuple):
     """An explicit Runge-Kutta method: stage weights ``a (S, S)`` (strictly lower),
-    solution weights ``b (S,)``, nodes ``c (S,)`` and its global order."""
+    solution weights ``b (S,)`` and its global order; its nodes are the row sums of ``a``
+    (:func:`nystrom`)."""
 
     a: np.ndarray
     b: np.ndarray
-    c: np.ndarray
     order: int
 
 
 #: The classical fourth-order Runge-Kutta method (MuJoCo's ``RK4``).
 RK4 = ButcherTableau(a=_array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1, 0]]),
-                     b=_array([1 / 6, 1 / 3, 1 / 3, 1 / 6]), c=_array([0, 0.5, 0.5, 1]), order=4)
+                     b=_array([1 / 6, 1 / 3, 1 / 3, 1 / 6]), order=4)
 #: The explicit midpoint rule.
-MIDPOINT = ButcherTableau(a=_array([[0, 0], [0.5, 0]]), b=_array([0, 1]), c=_array([0, 0.5]), order=2)
+MIDPOINT = ButcherTableau(a=_array([[0, 0], [0.5, 0]]), b=_array([0, 1]), order=2)
 #: Explicit (forward) Euler.
-EULER = ButcherTableau(a=_array([[0]]), b=_array([1]), c=_array([0]), order=1)
+EULER = ButcherTableau(a=_array([[0]]), b=_array([1]), order=1)
 
 
 class NystromRule(NamedTuple):
