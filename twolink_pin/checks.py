@@ -142,6 +142,23 @@ def joint_vector(value: ArrayLike, name: str, joint_names: Sequence[str], *,
     return arr
 
 
+def poses(value: ArrayLike, name: str, joint_names: Sequence[str]) -> tuple[FloatArray, bool]:
+    """One joint vector ``(nv,)`` (:func:`joint_vector`) or a stack of them ``(P, nv)``, as
+    finite poses ``(P, nv)``, and whether a stack was given."""
+    try:
+        stacked = np.ndim(value) == 2
+    except ValueError:  # ragged
+        stacked = False
+    if not stacked:
+        return joint_vector(value, name, joint_names)[np.newaxis], False
+    nv = len(joint_names)
+    arr = finite_array(value, name)
+    if arr.shape[1] != nv:
+        raise StateError(f"{name} must have shape ({nv},) or (P, {nv}) (joints {', '.join(joint_names)}), "
+                         f"got shape {arr.shape}", name=name, expected=f"shape (P, {nv})", value=arr.shape)
+    return arr, True
+
+
 def json_compatible(x: Any) -> Any:
     """``x`` with every value JSON can hold: NumPy arrays and scalars as lists and
     Python numbers, tuples as lists, complex numbers as ``[re, im]``, paths as strings.

@@ -24,6 +24,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, joint_vector
+from ..checks import poses as checked_poses
 from ..errors import ParameterError, StateError
 from .energy import Energy
 from .parameters import Spring, TwoLinkParameters
@@ -363,15 +364,18 @@ class Arm:
         return self._check_result(tau, q=q, v=v, a=a)
 
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
-        """Joint-space inertia matrix M(q) [kg m^2], full and symmetric, ``(nv, nv)``."""
-        q = self._vector("q", q)
-        m = np.array(pin.crba(self._model, self._data, q))
-        return np.triu(m) + np.triu(m, 1).T
+        """Joint-space inertia matrix M(q) [kg m^2], full and symmetric: ``(nv, nv)`` for a
+        pose ``(nv,)``, ``(P, nv, nv)`` for poses ``(P, nv)``."""
+        poses, stacked = checked_poses(q, "q", self._joint_names)
+        m = np.array([pin.crba(self._model, self._data, pose) for pose in poses])
+        m = np.triu(m) + np.swapaxes(np.triu(m, 1), -1, -2)
+        return m if stacked else m[0]
 
     def gravity_torque(self, q: ArrayLike) -> FloatArray:
-        """Generalised gravity G(q) = dV/dq [N m], shape ``(nv,)``."""
-        q = self._vector("q", q)
-        return np.array(pin.computeGeneralizedGravity(self._model, self._data, q))
+        """Generalised gravity G(q) = dV/dq [N m]: ``(nv,)`` for a pose, ``(P, nv)`` for poses ``(P, nv)``."""
+        poses, stacked = checked_poses(q, "q", self._joint_names)
+        g = np.array([pin.computeGeneralizedGravity(self._model, self._data, pose) for pose in poses])
+        return g if stacked else g[0]
 
     def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
         """Coriolis matrix C(q, v) [kg m^2/s] (``dM/dt - 2C`` skew), ``(nv, nv)``."""

@@ -24,10 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, joint_vector
+from ..checks import FloatArray, joint_vector, poses
 from ..errors import StateError
 from .arm import Arm
-from .statics import static_residual
+from .passive import spring_torque
+from .statics import potential_hessian, static_residual
 
 
 @dataclass(frozen=True)
@@ -83,12 +84,7 @@ def linearise(arm: Arm, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike
     if tau is None:
         with np.errstate(over="ignore", invalid="ignore"):
             tau = static_residual(arm, q)  # G(q) + K (q - q0)
-        overflowing = [name for name, t in zip(arm.joint_names, tau, strict=True) if not np.isfinite(t)]
-        if overflowing:
-            raise StateError(
-                f"the torque that holds the arm still at q = {q.tolist()} rad, G(q) + K (q - q0), overflows "
-                f"float64 at joint(s) {', '.join(overflowing)}: stiffness {arm.stiffness.tolist()} N m/rad",
-                name="q", value=q.tolist())
+        _refuse_overflow(arm, q, tau)
     else:
         tau = joint_vector(tau, "tau", arm.joint_names)
     da_dq, da_dv, minv = arm.forward_dynamics_derivatives(q, v, tau)
@@ -102,3 +98,39 @@ def linearise(arm: Arm, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike
     drift = np.concatenate([v, arm.forward_dynamics(q, v, tau)])
     return LinearModel(q=q, v=v, tau=np.asarray(tau, dtype=float), A=a, B=b, drift=drift,
                        mass_matrix=arm.mass_matrix(q))
+
+
+def _refuse_overflow(arm: Arm, q: FloatArray, tau: FloatArray) -> None:
+    """Refuse a holding torque ``tau`` [N m] at ``q`` [rad] that overflows float64, naming the joints."""
+    overflowing = [name for name, t in zip(arm.joint_names, tau, strict=True) if not np.isfinite(t)]
+    if overflowing:
+        raise StateError(
+            f"the torque that holds the arm still at q = {q.tolist()} rad, G(q) + K (q - q0), overflows "
+            f"float64 at joint(s) {', '.join(overflowing)}: stiffness {arm.stiffness.tolist()} N m/rad",
+            name="q", value=q.tolist())
+
+
+def rest_state_matrices(arm: Arm, q: ArrayLike) -> FloatArray:
+    r"""The state matrix ``A`` of :func:`linearise` at rest, held still at each pose:
+    ``(P, 2 nv, 2 nv)`` for poses ``q (P, nv)`` [rad].
+
+    Held by the torque :math:`G(q) + K (q - q_0)`, the arm's acceleration has
+    :math:`\partial a/\partial q = -M^{-1} (\partial G/\partial q + K)` and
+    :math:`\partial a/\partial \dot q = -M^{-1} D`: from the mass matrix and the
+    potential's Hessian (:func:`~twolink_pin.model.statics.potential_hessian`) instead of
+    ABA's derivatives, the same matrix (the term of :math:`\partial M^{-1}/\partial q`
+    multiplies the zero net torque) at a fraction of the cost per pose.  A holding torque
+    that overflows is refused, as by :func:`linearise`.
+    """
+    q, _ = poses(q, "q", arm.joint_names)
+    with np.errstate(over="ignore", invalid="ignore"):
+        holding = arm.gravity_torque(q) - spring_torque(arm.stiffness, arm.rest_angles, q)
+    for pose, tau in zip(q, holding, strict=True):
+        _refuse_overflow(arm, pose, tau)
+    nv = arm.nv
+    forces = np.concatenate([potential_hessian(arm, q), np.broadcast_to(np.diag(arm.damping), (q.shape[0], nv, nv))],
+                            axis=2)  # [dG/dq + K, D]
+    out = np.zeros((q.shape[0], 2 * nv, 2 * nv))
+    out[:, :nv, nv:] = np.eye(nv)
+    out[:, nv:, :] = -np.linalg.solve(arm.mass_matrix(q), forces)
+    return out

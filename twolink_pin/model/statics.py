@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, joint_vector
+from ..checks import FloatArray, joint_vector, poses
 from .arm import Arm
 
 
@@ -66,15 +66,18 @@ def static_residual(arm: Arm, q: ArrayLike, tau: ArrayLike | None = None) -> Flo
 
 
 def gravity_stiffness(arm: Arm, q: ArrayLike) -> FloatArray:
-    """``dG/dq`` [N m/rad] at ``q``, symmetric ``(nv, nv)`` (the Hessian of the gravity potential)."""
-    q = joint_vector(q, "q", arm.joint_names)
+    """``dG/dq`` [N m/rad] at ``q``, symmetric (the Hessian of the gravity potential):
+    ``(nv, nv)`` for a pose ``(nv,)``, ``(P, nv, nv)`` for poses ``(P, nv)``."""
+    q, stacked = poses(q, "q", arm.joint_names)
     data = arm.model.createData()
-    dg = np.array(pin.computeGeneralizedGravityDerivatives(arm.model, data, q))
-    return 0.5 * (dg + dg.T)
+    dg = np.array([pin.computeGeneralizedGravityDerivatives(arm.model, data, pose) for pose in q])
+    dg = 0.5 * (dg + np.swapaxes(dg, -1, -2))
+    return dg if stacked else dg[0]
 
 
 def potential_hessian(arm: Arm, q: ArrayLike) -> FloatArray:
-    """Hessian of gravity plus spring potential, ``dG/dq + K`` [N m/rad], shape ``(nv, nv)``."""
+    """Hessian of gravity plus spring potential, ``dG/dq + K`` [N m/rad]: ``(nv, nv)``, or
+    ``(P, nv, nv)`` for poses ``(P, nv)``."""
     return gravity_stiffness(arm, q) + np.diag(arm.stiffness)
 
 

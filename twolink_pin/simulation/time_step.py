@@ -8,15 +8,19 @@ polynomial
     R(z) = 1 + z + \frac{z^2}{2} + \frac{z^3}{6} + \frac{z^4}{24}, \qquad z = h\lambda .
 
 A step ``h`` is stable for the mode when :math:`|R(h\lambda)| \le 1`.  Along the ray
-of each eigenvalue the boundary :math:`|R(r e^{i\theta})| = 1` is found numerically
-(on the imaginary axis it is :math:`r = 2\sqrt 2`, on the negative real axis
-:math:`r \approx 2.7853`); the largest stable step is the smallest ``r / |lambda|`` over
-the decaying and oscillating eigenvalues of the linear model.  Growing eigenvalues (an
-unstable pose) have no stable step and bound only the accuracy.
+of each eigenvalue the boundary :math:`|R(r e^{i\theta})| = 1` is crossed once below
+``r = 3``, between 2.6157 and 2.9601 (on the imaginary axis at :math:`r = 2\sqrt 2`, on
+the negative real axis at :math:`r \approx 2.7853`), and found to rounding; the largest
+stable step is the smallest ``r / |lambda|`` over the decaying and oscillating
+eigenvalues of the linear model.  Growing eigenvalues (an unstable pose) have no stable
+step and bound only the accuracy.
 
-The step for an accuracy ``eps`` makes, for every mode, the relative error of the RK4
-solution after one natural period :math:`T = 2\pi / |\lambda|` at most ``eps``:
-:math:`|R(h\lambda)^{T/h} e^{-\lambda T} - 1| \le \varepsilon`.
+The error of a step ``h`` on a mode is the relative error of the RK4 solution after one
+natural period :math:`T = 2\pi / |\lambda|`,
+:math:`|R(h\lambda)^{T/h} e^{-\lambda T} - 1|`.  The accurate step for an accuracy
+``eps`` is the largest ``h`` below which every step's error on every mode is at most
+``eps`` (the error is not monotone in ``h`` on every ray: amplitude and phase errors can
+cancel, so the first crossing is found, on a scan).
 
 Both numbers come from one pose: the modes change with the pose and, far from rest,
 with the speed (centrifugal stiffening is not in a rest linearisation).
@@ -30,13 +34,12 @@ from dataclasses import dataclass
 from typing import Any, overload
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ..checks import joint_vector, positive
 from ..errors import PhysicsWarning, StateError
 from ..model.arm import Arm
-from ..model.linearisation import linearise
+from ..model.linearisation import rest_state_matrices
 
 RK4_IMAGINARY_LIMIT = 2.0 * math.sqrt(2.0)  # |h lambda| on the imaginary axis
 
@@ -57,37 +60,160 @@ def rk4_amplification(z: complex | _ComplexArray) -> complex | _ComplexArray:
     return 1 + z * (1 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
 
 
+_INVERSE_FACTORIALS = 1.0 / np.array([1.0, 1.0, 2.0, 6.0, 24.0])
+_POWERS = np.arange(9)
+#: Radii between which the boundary crosses every ray of the closed left half-plane,
+#: once (``tests/test_time_step_advice.py`` scans the rays).
+RK4_RADIUS_BRACKET = (2.5, 3.0)
+#: Steps over the stable one (``1/|lambda|`` for a growing mode), ten a decade, scanned
+#: for the first whose period error exceeds the accuracy (``tests/test_time_step_advice.py``
+#: holds the first crossing inside the cell this finds, against a scan a thousand times
+#: finer, for accuracies up to 0.9).
+STEP_SCAN = np.geomspace(1e-6, 1.0, 61)
+#: A period error below which RK4's error never falls back once past it, on any ray, as
+#: the step grows (``tests/test_time_step_advice.py`` scans the rays; at 1e-2 it can: the
+#: amplitude and phase errors cancel near some steps).
+MONOTONE_ERROR = 1e-3
+
+
+def _excess_coefficients(u: _ComplexArray) -> NDArray[np.float64]:
+    """``c (N, 9)`` with ``|R(r u)|^2 - 1 = sum_n c_n r^n`` for each direction ``u (N,)``:
+    with ``R(r u) = sum_k a_k r^k``, ``c_n`` sums ``Re(a_j conj(a_k))`` over ``j + k = n``
+    (``c_0 = 0``: the 1 of ``|R(0)|^2`` cancels)."""
+    a = u[:, np.newaxis] ** np.arange(5) * _INVERSE_FACTORIALS
+    outer = (a[:, :, np.newaxis] * np.conj(a)[:, np.newaxis, :]).real
+    c = np.zeros((u.shape[0], 9))
+    for j in range(5):
+        c[:, j:j + 5] += outer[:, j, :]
+    c[:, 0] = 0.0
+    return c
+
+
+def _left_of_the_axis(z: _ComplexArray) -> _ComplexArray:
+    """The unit directions of ``z``, a positive real part (of rounding) set to zero."""
+    u: _ComplexArray = np.where(z.real > 0.0, 1j * z.imag, z)
+    return u / np.abs(u)
+
+
+def _stability_radii(u: _ComplexArray) -> NDArray[np.float64]:
+    """:func:`rk4_stability_radius` of each unit direction ``u (N,)`` with ``Re(u) <= 0``:
+    the root of ``|R(r u)|^2 - 1`` in :data:`RK4_RADIUS_BRACKET`, by Newton's method kept
+    inside the bracket (bisection where a step leaves it), to rounding."""
+    c = _excess_coefficients(u)
+    slope = c[:, 1:] * _POWERS[1:]  # the derivative's coefficients, of r^0 .. r^7
+    lo, hi = np.full(u.shape, RK4_RADIUS_BRACKET[0]), np.full(u.shape, RK4_RADIUS_BRACKET[1])
+    r = 0.5 * (lo + hi)
+    for _ in range(100):  # Newton's steps converge in about 6; bisection would take 50
+        powers = r[:, np.newaxis] ** _POWERS
+        f = np.sum(c * powers, axis=1)
+        lo, hi = np.where(f <= 0.0, r, lo), np.where(f > 0.0, r, hi)
+        newton = r - f / np.sum(slope * powers[:, :-1], axis=1)
+        step = np.where((newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
+        done = np.all((np.abs(step - r) <= 4e-16 * r) | (hi - lo <= 4e-16 * r))
+        r = step
+        if done:
+            break
+    return r
+
+
 def rk4_stability_radius(direction: complex) -> float:
     """Largest ``r`` with ``|R(s u)| <= 1`` for all ``0 < s <= r``, ``u = direction / |direction|``.
 
     Only for ``Re(u) <= 0`` (a growing mode has no stable step: raises ``StateError``).
-    The scan step is 1e-3 and the boundary is refined with Brent's method to ~1e-14.
+    The boundary crosses the ray once below ``r = 3`` (:data:`RK4_RADIUS_BRACKET`); the
+    crossing is found to rounding (a few units in the last place) by Newton's method on
+    ``|R(r u)|^2 - 1``, a polynomial of degree 8 in ``r``.
     """
     u = complex(direction) / abs(complex(direction))
     if u.real > 1e-12:
         raise StateError(f"a growing eigenvalue direction {u:.3g} has no RK4 stability radius", name="direction")
-    u = complex(min(u.real, 0.0), u.imag)
-    u /= abs(u)
-
-    def excess(r: float) -> float:
-        return abs(rk4_amplification(r * u)) ** 2 - 1.0
-
-    grid = np.linspace(1e-3, 4.0, 4000)
-    values = np.abs(rk4_amplification(grid * u)) ** 2 - 1.0
-    above = np.flatnonzero(values > 0)
-    if above.size == 0:
-        raise StateError(f"no RK4 stability boundary found along {u:.3g}", name="direction")
-    k = int(above[0])
-    if k == 0:
-        # On the imaginary axis |R| - 1 ~ -r^6/72 < 0 near 0, so this is a numerical edge.
-        return 0.0
-    return float(scipy.optimize.brentq(excess, grid[k - 1], grid[k], xtol=1e-15, rtol=1e-15))
+    return float(_stability_radii(_left_of_the_axis(np.array([u])))[0])
 
 
-def _period_error(h: float, lam: complex) -> float:
-    period = 2.0 * math.pi / abs(lam)
-    z = h * lam
-    return float(abs(np.exp((period / h) * np.log(complex(rk4_amplification(z))) - lam * period) - 1.0))
+def _unstable(h: float, lam: _ComplexArray) -> NDArray[np.bool_]:
+    """Whether a step ``h`` [s] is past the RK4 stability boundary of each decaying or
+    oscillating eigenvalue ``lam`` [1/s] (without finding the boundary: the sign of
+    ``|R|^2 - 1`` at ``h |lam|``, which is crossed once below 3)."""
+    r = h * np.abs(lam)
+    c = _excess_coefficients(_left_of_the_axis(lam))
+    with np.errstate(over="ignore", invalid="ignore"):
+        excess = np.sum(c * np.minimum(r, 3.0)[:, np.newaxis] ** _POWERS, axis=1)
+    return (r > RK4_RADIUS_BRACKET[1]) | ((r >= RK4_RADIUS_BRACKET[0]) & (excess > 0.0))
+
+
+def _period_errors(h: NDArray[np.float64] | float, lam: _ComplexArray) -> NDArray[np.float64]:
+    """RK4's relative error after one period ``T = 2 pi / |lam|`` with steps ``h`` [s]:
+    ``|R(h lam)^(T/h) exp(-lam T) - 1|``, elementwise."""
+    period = 2.0 * math.pi / np.abs(lam)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        return np.abs(np.exp((period / h) * np.log(rk4_amplification(h * lam)) - lam * period) - 1.0)
+
+
+def _accuracy_bounds(lam: _ComplexArray, decaying: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """The step [s] each eigenvalue's accurate step is sought below: its stable step on
+    the imaginary axis, ``2 sqrt 2 / |lam|``, or ``1 / |lam|`` for a growing mode."""
+    return np.where(decaying, RK4_IMAGINARY_LIMIT, 1.0) / np.abs(lam)
+
+
+def _first_excess(lam: _ComplexArray, decaying: NDArray[np.bool_],
+                  accuracy: float) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.bool_]]:
+    """The steps [s] of :data:`STEP_SCAN` times :func:`_accuracy_bounds` per eigenvalue
+    ``lam (N,)``, ``(N, S)``; the index of the first whose period error exceeds
+    ``accuracy``; and whether one does.  Raises ``StateError`` when the first does: the
+    accuracy is below the error's rounding floor."""
+    scan = _accuracy_bounds(lam, decaying)[:, np.newaxis] * STEP_SCAN
+    above = ~(_period_errors(scan, lam[:, np.newaxis]) <= accuracy)
+    k = np.argmax(above, axis=1)
+    found = above[np.arange(lam.shape[0]), k]
+    if np.any(found & (k == 0)):
+        raise StateError(f"accuracy {accuracy:.3g} is finer than RK4's period error resolves (its rounding "
+                         f"floor, at a millionth of the stable step)", name="accuracy", value=accuracy)
+    return scan, k, found
+
+
+def _accurate_steps(lam: _ComplexArray, decaying: NDArray[np.bool_], accuracy: float) -> NDArray[np.float64]:
+    """The accurate step [s] per eigenvalue ``lam (N,)``: the bound of
+    :func:`_accuracy_bounds` when no step of :data:`STEP_SCAN` below it errs by more than
+    ``accuracy``, else the crossing in the scan's cell below the first that does, by the
+    Illinois variant of regula falsi on ``log(error / accuracy)`` in ``log h``, to 1e-13
+    relative."""
+    scan, k, found = _first_excess(lam, decaying, accuracy)
+    steps = scan[:, -1].copy()
+    if not np.any(found):
+        return steps
+    rows, k = np.nonzero(found)[0], k[found]
+    z = lam[rows]
+
+    def excess(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.log(np.maximum(_period_errors(np.exp(x), z), 1e-300) / accuracy)
+
+    lo, hi = np.log(scan[rows, k - 1]), np.log(scan[rows, k])
+    f_lo, f_hi = excess(lo), excess(hi)
+    kept = np.zeros(rows.shape, dtype=np.int8)  # +1: the lower end stayed at the last step, -1: the upper
+    x = lo
+    for _ in range(100):
+        x = np.where(f_hi > f_lo, (lo * f_hi - hi * f_lo) / (f_hi - f_lo), 0.5 * (lo + hi))
+        fx = excess(x)
+        right = fx > 0.0  # x replaces the upper end
+        f_lo = np.where(right & (kept == 1), 0.5 * f_lo, f_lo)  # an end kept twice running: its value halved
+        f_hi = np.where(~right & (kept == -1), 0.5 * f_hi, f_hi)
+        lo, f_lo = np.where(right, lo, x), np.where(right, f_lo, fx)
+        hi, f_hi = np.where(right, x, hi), np.where(right, fx, f_hi)
+        kept = np.where(right, 1, -1).astype(np.int8)
+        if np.all((hi - lo <= 1e-13) | (np.abs(fx) <= 1e-13)):
+            break
+    steps[rows] = np.exp(x)
+    return steps
+
+
+def _too_coarse(h: float, lam: _ComplexArray, decaying: NDArray[np.bool_], accuracy: float) -> NDArray[np.bool_]:
+    """Whether a step ``h`` [s] is past each eigenvalue's accurate step, decided as
+    :func:`_accurate_steps` finds it without the root: past the bound, past the first
+    scan step that errs, or inside the cell below it and erring."""
+    scan, k, found = _first_excess(lam, decaying, accuracy)
+    rows = np.arange(lam.shape[0])
+    inside = (h > scan[rows, k - 1]) & ~(_period_errors(h, lam) <= accuracy)
+    return np.where(found, (h >= scan[rows, k]) | inside, h > scan[:, -1])
 
 
 @dataclass(frozen=True)
@@ -98,7 +224,8 @@ class TimeStepAdvice:
         q: The pose [rad].
         max_stable_step: Largest stable RK4 step [s] (``inf`` if no oscillating or
             decaying mode).
-        accurate_step: Largest step [s] meeting ``accuracy`` on every mode.
+        accurate_step: Largest step [s] below which every step meets ``accuracy`` on
+            every mode.
         accuracy: Relative error per natural period that ``accurate_step`` meets.
         fastest_frequency_hz: ``max |lambda| / 2 pi`` [Hz] over the eigenvalues.
         limiting_eigenvalue: The eigenvalue [1/s] that sets ``max_stable_step``.
@@ -121,41 +248,46 @@ class TimeStepAdvice:
         }
 
 
-def advice_from_eigenvalues(eigenvalues: ArrayLike, accuracy: float = 1e-3,
-                            q: ArrayLike | None = None) -> TimeStepAdvice:
-    """:class:`TimeStepAdvice` for a linear system with these eigenvalues [1/s]."""
+def _accuracy(accuracy: float) -> float:
     accuracy = positive(accuracy, "accuracy")
     if accuracy >= 1.0:
         raise StateError(f"accuracy must be < 1 (a relative error), got {accuracy!r}", name="accuracy")
-    lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
-    nonzero = lam[np.abs(lam) > 1e-12 * scale]
-    # A conjugate pair has one stable step and one period error (|R(conj z)| = |R(z)|):
-    # a lower member whose conjugate is present is left out (a real matrix's eigenvalues
-    # come in exact pairs, which halves the work of the batch's step check).
-    lower = nonzero.imag < 0.0
-    nonzero = nonzero[~lower | ~np.isin(np.conj(nonzero), nonzero[~lower])]
-    stable_step, limiting = math.inf, None
-    for z in nonzero:
-        if z.real > 1e-9 * abs(z):
-            continue  # growing: no stable step exists
-        h = rk4_stability_radius(z) / abs(z)
-        if h < stable_step:
-            stable_step, limiting = h, complex(z)
-    accurate = math.inf
-    for z in nonzero:
-        upper = RK4_IMAGINARY_LIMIT / abs(z) if z.real <= 1e-9 * abs(z) else 1.0 / abs(z)
-        lo = upper * 1e-6
-        if _period_error(upper, z) <= accuracy:
-            h = upper
-        else:
-            h = scipy.optimize.brentq(lambda s, z=z: math.log(max(_period_error(s, z), 1e-300) / accuracy), lo, upper,
-                                      xtol=1e-14 * upper)
-        accurate = min(accurate, h)
-    fastest = float(np.max(np.abs(lam)) / (2 * math.pi)) if lam.size else 0.0
+    return accuracy
+
+
+def _modes(
+    eigenvalues: _ComplexArray,
+) -> tuple[_ComplexArray, NDArray[np.bool_], NDArray[np.intp], NDArray[np.float64]]:
+    """Of the rows ``eigenvalues (P, n)`` [1/s]: the eigenvalues that set a step, whether
+    each decays (or oscillates), the row of each, and each row's fastest frequency [Hz].
+
+    Those smaller than 1e-12 of their row's largest (at least 1) set none; of a conjugate
+    pair only the upper member is kept (``|R(conj z)| = |R(z)|``: a real matrix's
+    eigenvalues come in exact pairs, which halves the work); a lower member given without
+    its conjugate is kept."""
+    size = np.abs(eigenvalues)
+    biggest = size.max(axis=1, initial=0.0)
+    lower = eigenvalues.imag < 0.0
+    paired = (np.conj(eigenvalues)[:, :, np.newaxis] == eigenvalues[:, np.newaxis, :]).any(axis=2)
+    sets_a_step = (size > 1e-12 * np.maximum(1.0, biggest)[:, np.newaxis]) & ~(lower & paired)
+    lam = eigenvalues[sets_a_step]
+    return lam, lam.real <= 1e-9 * np.abs(lam), np.nonzero(sets_a_step)[0], biggest / (2 * math.pi)
+
+
+def advice_from_eigenvalues(eigenvalues: ArrayLike, accuracy: float = 1e-3,
+                            q: ArrayLike | None = None) -> TimeStepAdvice:
+    """:class:`TimeStepAdvice` for a linear system with these eigenvalues [1/s]."""
+    accuracy = _accuracy(accuracy)
+    lam, decaying, _, fastest = _modes(np.asarray(eigenvalues, dtype=complex).reshape(1, -1))
+    stable, limiting = math.inf, None
+    if np.any(decaying):
+        radii = _stability_radii(_left_of_the_axis(lam[decaying])) / np.abs(lam[decaying])
+        j = int(np.argmin(radii))
+        stable, limiting = float(radii[j]), complex(lam[decaying][j])
+    accurate = float(np.min(_accurate_steps(lam, decaying, accuracy), initial=math.inf))
     return TimeStepAdvice(
-        q=np.zeros(0) if q is None else np.asarray(q, dtype=float), max_stable_step=float(stable_step),
-        accurate_step=float(min(accurate, stable_step)), accuracy=accuracy, fastest_frequency_hz=fastest,
+        q=np.zeros(0) if q is None else np.asarray(q, dtype=float), max_stable_step=stable,
+        accurate_step=min(accurate, stable), accuracy=accuracy, fastest_frequency_hz=float(fastest[0]),
         limiting_eigenvalue=limiting,
     )
 
@@ -163,11 +295,11 @@ def advice_from_eigenvalues(eigenvalues: ArrayLike, accuracy: float = 1e-3,
 def time_step_advice(arm: Arm, q: ArrayLike | None = None, accuracy: float = 1e-3) -> TimeStepAdvice:
     """RK4 step advice about the rest pose ``q`` [rad] (default: the springs' rest angles)."""
     q = arm.rest_angles.copy() if q is None else joint_vector(q, "q", arm.joint_names)
-    return advice_from_eigenvalues(np.linalg.eigvals(linearise(arm, q).A), accuracy, q)
+    return advice_from_eigenvalues(np.linalg.eigvals(rest_state_matrices(arm, q[np.newaxis])[0]), accuracy, q)
 
 
-#: Poses of a batch that :func:`check_time_step` linearises about (about 1.4 ms each):
-#: it is a warning for a coarse step, not a proof, and it runs on every simulate_batch.
+#: Poses of a batch that :func:`check_time_step` linearises about: it is a warning for
+#: a coarse step, not a proof, and it runs on every simulate_batch.
 MAX_CHECKED_POSES = 8
 
 
@@ -195,12 +327,17 @@ def check_time_step(arm: Arm, dt: float, q: ArrayLike | None = None, *, accuracy
                              expected=f"shape (B, {arm.nv})", value=poses.shape)
         if poses.shape[0] > MAX_CHECKED_POSES:
             poses = poses[np.linspace(0, poses.shape[0] - 1, MAX_CHECKED_POSES).round().astype(int)]
-    worst = None
-    for pose in poses:
-        advice = time_step_advice(arm, pose, accuracy)
-        if worst is None or advice.accurate_step < worst.accurate_step:
-            worst = advice
-    assert worst is not None
+    accuracy = _accuracy(accuracy)
+    eigenvalues = np.linalg.eigvals(rest_state_matrices(arm, poses)).astype(complex)  # (P, 2 nv)
+    lam, decaying, owner, _ = _modes(eigenvalues)
+    # Below an error of MONOTONE_ERROR no smaller step errs more: such a step needs no scan.
+    coarse = ~((_period_errors(dt, lam) <= min(accuracy, MONOTONE_ERROR)) & (dt <= _accuracy_bounds(lam, decaying)))
+    coarse[coarse] = _too_coarse(dt, lam[coarse], decaying[coarse], accuracy)
+    coarse[decaying] |= _unstable(dt, lam[decaying])
+    flagged = [advice_from_eigenvalues(eigenvalues[p], accuracy, poses[p]) for p in np.unique(owner[coarse])]
+    if not flagged:
+        return
+    worst = min(flagged, key=lambda a: a.accurate_step)
     pose = ", ".join(f"{x:.4g}" for x in worst.q)
     if dt > worst.max_stable_step:
         warnings.warn(

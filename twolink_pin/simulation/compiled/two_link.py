@@ -11,6 +11,7 @@ a stale copy of the derivative after an edit here.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -477,19 +478,24 @@ def lane_weights(method: str, h: float) -> tuple[float, ...]:
     """The weights of ``method``'s rule scaled by the step ``h`` [s] as the lane kernel
     reads them, ``c (4), a_bar (6), a (6), b (4), b_bar (4)`` in one flat tuple (the lower
     triangles row by row, zeros past the rule's stages; flat: a nested tuple does not
-    pass into numba's parallel loop)."""
-    rule = FIXED_STEP[method].scaled(h)
+    pass into numba's parallel loop): :meth:`NystromRule.scaled`'s products."""
+    weights, squared = _unit_weights(method)
+    return tuple((weights * np.where(squared, h * h, h)).tolist())
+
+
+@functools.cache
+def _unit_weights(method: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`lane_weights` for ``h = 1``, and which entries scale with ``h^2`` (``a_bar``, ``b_bar``)."""
+    rule = FIXED_STEP[method]
     stages = rule.b.size
     assert stages <= MAX_STAGES and rule.c[0] == 0.0, "the lane kernel takes explicit rules of at most 4 stages"
     pad = MAX_STAGES - stages
     a, a_bar = np.pad(rule.a, (0, pad)), np.pad(rule.a_bar, (0, pad))
     rows, cols = np.tril_indices(MAX_STAGES, -1)
-
-    def floats(x: np.ndarray) -> tuple[float, ...]:
-        return tuple(float(v) for v in x)
-
-    return (floats(np.pad(rule.c, (0, pad))) + floats(a_bar[rows, cols]) + floats(a[rows, cols])
-            + floats(np.pad(rule.b, (0, pad))) + floats(np.pad(rule.b_bar, (0, pad))))
+    parts = (np.pad(rule.c, (0, pad)), a_bar[rows, cols], a[rows, cols], np.pad(rule.b, (0, pad)),
+             np.pad(rule.b_bar, (0, pad)))
+    squared = np.concatenate([np.full(x.size, i in (1, 4)) for i, x in enumerate(parts)])
+    return np.concatenate(parts), squared
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
