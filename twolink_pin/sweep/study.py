@@ -39,7 +39,7 @@ FORMAT = "twolink-sweep/1"
 #: Motion-steps a chunk (one Dask task) aims at by default: about 0.4 s on the compiled
 #: kernel on one core (42-48 ns a motion-step measured with the flip observer), so a
 #: chunk's fixed cost (a few ms of Dask's task handling and the chunk's store writes,
-#: about 12 ms of simulate_batch's time-step check) stays a few per cent of its compute
+#: under 1 ms of simulate_batch's time-step check) stays a few per cent of its compute
 #: (benchmarks/flip_map.py measures the fraction); a 512 x 512 map of 1000 steps still
 #: splits into 32 chunks, so every worker of a small cluster stays busy to the end.
 CHUNK_MOTION_STEPS = 2**23
