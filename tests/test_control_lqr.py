@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twolink_pin import ParameterError, StateError, TwoLinkParameters, load_arm, simulate
-from twolink_pin.control import LQR, region_of_attraction, simulate_closed_loop_batch
+from twolink_pin.control import LQR, Controller, region_of_attraction, simulate_closed_loop_batch
 from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 
 UPRIGHT = [math.pi / 2, 0.0]
@@ -115,3 +115,30 @@ def test_bad_region_arguments_are_refused(arm):
 def test_a_closed_loop_batch_beyond_its_work_limit_is_refused_before_it_starts(arm):
     with pytest.raises(StateError, match="motion-steps"):
         simulate_closed_loop_batch(arm, LQR(arm, UPRIGHT), [UPRIGHT] * 10, [[0.0, 0.0]] * 10, 1e9, dt=0.01)
+
+
+class _Forcing(Controller):
+    """A law that depends on time as much as on the state: tau = A sin(w t) - kd v."""
+
+    name = "forcing"
+
+    def law_batch(self, t, q, v):
+        return np.array([2.0, -1.0]) * math.sin(7.0 * t) - 0.5 * v
+
+    def target(self, t):
+        return np.zeros(2)
+
+
+def test_the_closed_loop_batch_is_fourth_order_with_the_law_at_each_stage_s_time(arm):
+    """Against the adaptive integrator at rtol 1e-12: RK4's error falls 16-fold when the
+    step halves only if every stage evaluates the law at its own time (at the step's
+    start it would fall 2-fold)."""
+    controller = _Forcing(arm)
+    q0, v0 = np.array([[0.3, -0.2]]), np.array([[0.1, 0.4]])
+    exact = simulate(arm, q0[0], v0[0], 1.0, samples=2, torque=controller, rtol=1e-12, atol=1e-14)
+    errors = []
+    for dt in (0.02, 0.01):
+        batch = simulate_closed_loop_batch(arm, controller, q0, v0, 1.0, dt=dt)
+        errors.append(np.max(np.abs(np.concatenate([batch.q[-1, 0] - exact.q[-1], batch.v[-1, 0] - exact.v[-1]]))))
+    assert errors[1] < 1e-6
+    assert 12.0 < errors[0] / errors[1] < 20.0

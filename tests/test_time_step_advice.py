@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 import pytest
-from numpy.polynomial import polynomial as P
+from numpy.polynomial import polynomial as npoly
 
 from twolink_pin import PhysicsWarning, StateError, TwoLinkParameters, load_arm
 from twolink_pin.analysis import check_time_step, linearise, rk4_stability_radius, time_step_advice
@@ -36,7 +36,7 @@ LEFT_RAYS = np.exp(1j * np.linspace(math.pi / 2, math.pi, 721))  # the lower hal
 def _squared_modulus_minus_one(u: complex) -> np.ndarray:
     """Coefficients (r^0 .. r^8) of |R(r u)|^2 - 1, as numpy's polynomial product of R and conj(R)."""
     r = np.array([u**k / math.factorial(k) for k in range(5)])
-    c = P.polymul(r, np.conj(r)).real
+    c = npoly.polymul(r, np.conj(r)).real
     c[0] -= 1.0
     return c
 
@@ -53,7 +53,7 @@ def test_the_boundary_crosses_every_left_ray_once_below_three_inside_the_bracket
     r = np.linspace(1e-3, 3.0, 30_000)
     lowest, highest = math.inf, 0.0
     for u in LEFT_RAYS:
-        values = P.polyval(r, _squared_modulus_minus_one(u))
+        values = npoly.polyval(r, _squared_modulus_minus_one(u))
         signs = np.sign(values[np.abs(values) > 1e-13])  # below: rounding of a value near zero
         assert np.count_nonzero(np.diff(signs)) == 1, u
         crossing = r[np.argmax(values > 1e-13)]

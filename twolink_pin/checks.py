@@ -159,6 +159,44 @@ def poses(value: ArrayLike, name: str, joint_names: Sequence[str]) -> tuple[Floa
     return arr, True
 
 
+def initial_states(q0: ArrayLike, v0: ArrayLike, joint_names: Sequence[str]) -> tuple[FloatArray, FloatArray]:
+    """A batch's initial angles ``q0`` [rad] and velocities ``v0`` [rad/s], checked: finite
+    ``(B, nv)`` arrays of the same B (a single row, or a vector ``(nv,)``, is repeated to
+    the other's B)."""
+    nv = len(joint_names)
+    arrays = []
+    for name, x in (("q0", q0), ("v0", v0)):
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise StateError(f"{name} must be an array of numbers of shape (B, {nv}), got {type(x).__name__}",
+                             name=name, expected=f"shape (B, {nv})") from err
+        if arr.ndim == 1:
+            arr = arr[np.newaxis, :]
+        if arr.ndim != 2 or arr.shape[1] != nv or arr.shape[0] == 0:
+            raise StateError(
+                f"{name} must have shape (B, {nv}) with B >= 1 (joints {', '.join(joint_names)}), "
+                f"got shape {np.shape(x)}", name=name, expected=f"shape (B, {nv})", value=np.shape(x),
+            )
+        arrays.append(arr)
+    q, v = arrays
+    if q.shape[0] != v.shape[0]:
+        if q.shape[0] == 1:
+            q = np.broadcast_to(q, v.shape)
+        elif v.shape[0] == 1:
+            v = np.broadcast_to(v, q.shape)
+        else:
+            raise StateError(f"q0 has {q.shape[0]} rows but v0 has {v.shape[0]}; expected the same B",
+                             name="v0", expected=f"shape ({q.shape[0]}, {nv})", value=v.shape)
+    for name, arr in (("q0", q), ("v0", v)):
+        bad = ~np.all(np.isfinite(arr), axis=1)
+        if np.any(bad):
+            row = int(np.flatnonzero(bad)[0])
+            raise StateError(f"{name} has non-finite entries in {int(bad.sum())} row(s), first row {row}: "
+                             f"{arr[row].tolist()}", name=name, expected="finite values", value=row)
+    return q, v
+
+
 def json_compatible(x: Any) -> Any:
     """``x`` with every value JSON can hold: NumPy arrays and scalars as lists and
     Python numbers, tuples as lists, complex numbers as ``[re, im]``, paths as strings.

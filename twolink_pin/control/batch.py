@@ -22,15 +22,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, integer, positive
+from ..checks import FloatArray, finite_array, initial_states, integer, positive
 from ..errors import StateError
 from ..model.arm import Arm
 from ..simulation.batch.backends import ClosedFormBackend, PinocchioBackend
+from ..simulation.batch.integrators import nystrom_step
+from ..simulation.tableaus import FIXED_STEP
 from .base import Controller
 
 #: The most motion-steps (motions x RK4 steps) one closed-loop batch may take: about a
 #: minute of the NumPy closed form.
 MAX_WORK = 200_000_000
+RK4 = FIXED_STEP["rk4"]
 
 
 @dataclass(frozen=True)
@@ -58,19 +61,6 @@ def _accelerations(arm: Arm) -> ClosedFormBackend | PinocchioBackend:
     return ClosedFormBackend(arm) if arm.is_planar_two_link else PinocchioBackend(arm, threads=1)
 
 
-def _rows(x: ArrayLike, name: str, nv: int) -> FloatArray:
-    try:
-        arr = np.atleast_2d(np.asarray(x, dtype=float))
-    except (TypeError, ValueError) as err:
-        raise StateError(f"{name} must be states of shape (B, {nv}), got {x!r}", name=name) from err
-    if arr.ndim != 2 or arr.shape[1] != nv:
-        raise StateError(f"{name} must have shape (B, {nv}), got {np.shape(x)}", name=name,
-                         expected=f"shape (B, {nv})", value=np.shape(x))
-    if not np.all(np.isfinite(arr)):
-        raise StateError(f"{name} has non-finite entries", name=name, expected="finite values")
-    return arr
-
-
 def simulate_closed_loop_batch(arm: Arm, controller: Controller, q0: ArrayLike, v0: ArrayLike, t_final: float, *,
                                dt: float, samples: int = 2) -> ClosedLoopBatch:
     """Integrate ``B`` motions from ``(q0, v0)`` (each ``(B, nv)``) under ``controller`` with RK4 of step ``dt``.
@@ -82,10 +72,7 @@ def simulate_closed_loop_batch(arm: Arm, controller: Controller, q0: ArrayLike, 
     Raises:
         StateError: bad shapes, times or sample count.
     """
-    q = _rows(q0, "q0", arm.nv)
-    v = _rows(v0, "v0", arm.nv)
-    if q.shape != v.shape:
-        raise StateError(f"q0 {q.shape} and v0 {v.shape} must have the same shape", name="v0", value=v.shape)
+    q, v = initial_states(q0, v0, arm.joint_names)
     t_final = positive(t_final, "t_final", "s")
     dt = positive(dt, "dt", "s")
     samples = integer(samples, "samples", minimum=2)
@@ -98,22 +85,13 @@ def simulate_closed_loop_batch(arm: Arm, controller: Controller, q0: ArrayLike, 
     backend = _accelerations(arm)
     finite = np.ones(q.shape[0], dtype=bool)
 
-    def rate(t: float, q: FloatArray, v: FloatArray) -> FloatArray:
-        return backend.acceleration(q, v, controller.batch(t, q, v))
+    def rates(q: FloatArray, v: FloatArray, t: float) -> tuple[FloatArray, None]:
+        return backend.acceleration(q, v, controller.batch(t, q, v)), None
 
     out_q, out_v, out_tau = [q.copy()], [v.copy()], [controller.batch(0.0, q, v)]
     with np.errstate(all="ignore"):
         for k in range(steps):
-            t = k * h
-            a1 = rate(t, q, v)
-            a2 = rate(t + 0.5 * h, q + 0.5 * h * v, v + 0.5 * h * a1)
-            v2 = v + 0.5 * h * a1
-            a3 = rate(t + 0.5 * h, q + 0.5 * h * v2, v + 0.5 * h * a2)
-            v3 = v + 0.5 * h * a2
-            a4 = rate(t + h, q + h * v3, v + h * a3)
-            v4 = v + h * a3
-            q_new = q + (h / 6.0) * (v + 2.0 * (v2 + v3) + v4)
-            v_new = v + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
+            q_new, v_new, _ = nystrom_step(RK4, rates, q, v, None, h, t=k * h)
             ok = np.all(np.isfinite(q_new), axis=1) & np.all(np.isfinite(v_new), axis=1) & finite
             finite &= ok
             q = np.where(ok[:, None], q_new, q)
@@ -172,7 +150,7 @@ def region_of_attraction(arm: Arm, controller: Controller, x_ref: ArrayLike, *, 
         StateError: bad ``x_ref``, radii, counts or times.
     """
     nv = arm.nv
-    x_bar = _rows(x_ref, "x_ref", 2 * nv)[0]
+    x_bar = finite_array(x_ref, "x_ref", (2 * nv,))
     r = np.atleast_1d(np.asarray(radii, dtype=float))
     if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0) or np.any(np.diff(r) <= 0):
         raise StateError(f"radii must be positive and increasing, got {r.tolist()}", name="radii", value=r.tolist())

@@ -11,7 +11,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...checks import integer, positive
+from ...checks import initial_states, integer, positive
 from ...errors import StateError
 from ...model.arm import Arm
 from ...model.energy import Energy
@@ -45,41 +45,6 @@ _Backend = ClosedFormBackend | PinocchioBackend
 
 #: Motions per compiled kernel call by default: the progress bar moves once per call.
 COMPILED_ROWS = 65536
-
-
-def _states(arm: Arm, q0: ArrayLike, v0: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """Check the initial angles ``q0`` [rad] and velocities ``v0`` [rad/s]: finite ``(B, nv)`` arrays, same B."""
-    arrays = []
-    for name, x in (("q0", q0), ("v0", v0)):
-        try:
-            arr = np.asarray(x, dtype=float)
-        except (TypeError, ValueError) as err:
-            raise StateError(f"{name} must be an array of numbers of shape (B, {arm.nv}), got {type(x).__name__}",
-                             name=name, expected=f"shape (B, {arm.nv})") from err
-        if arr.ndim == 1:
-            arr = arr[np.newaxis, :]
-        if arr.ndim != 2 or arr.shape[1] != arm.nv or arr.shape[0] == 0:
-            raise StateError(
-                f"{name} must have shape (B, {arm.nv}) with B >= 1 (joints {', '.join(arm.joint_names)}), "
-                f"got shape {np.shape(x)}", name=name, expected=f"shape (B, {arm.nv})", value=np.shape(x),
-            )
-        arrays.append(arr)
-    q, v = arrays
-    if q.shape[0] != v.shape[0]:
-        if q.shape[0] == 1:
-            q = np.broadcast_to(q, v.shape)
-        elif v.shape[0] == 1:
-            v = np.broadcast_to(v, q.shape)
-        else:
-            raise StateError(f"q0 has {q.shape[0]} rows but v0 has {v.shape[0]}; expected the same B",
-                             name="v0", expected=f"shape ({q.shape[0]}, {arm.nv})", value=v.shape)
-    for name, arr in (("q0", q), ("v0", v)):
-        bad = ~np.all(np.isfinite(arr), axis=1)
-        if np.any(bad):
-            row = int(np.flatnonzero(bad)[0])
-            raise StateError(f"{name} has non-finite entries in {int(bad.sum())} row(s), first row {row}: "
-                             f"{arr[row].tolist()}", name=name, expected="finite values", value=row)
-    return q, v
 
 
 class _TimeGrid(NamedTuple):
@@ -270,7 +235,7 @@ def simulate_batch(
             for an arm that is not the two-link arm, or ``"compiled"`` with an
             observer it cannot run in its loop.
     """
-    q_all, v_all = _states(arm, q0, v0)
+    q_all, v_all = initial_states(q0, v0, arm.joint_names)
     if method in ADAPTIVE_METHODS:
         return _adaptive(arm, q_all, v_all, t_final, dt=dt, samples=samples, threads=threads, backend=backend,
                          observe=observe, tau=tau, rtol=rtol, atol=atol, max_nfev=max_nfev)

@@ -36,7 +36,7 @@ import numpy as np
 from ..tableaus import FIXED_STEP, NystromRule
 
 Array = np.ndarray
-Rates = Callable[[Array, Array], "tuple[Array, Array | None]"]
+Rates = Callable[..., "tuple[Array, Array | None]"]  # (q, v) or, with a time, (q, v, t)
 State = tuple[Array, Array, "Array | None"]
 
 
@@ -48,16 +48,19 @@ def _combine(base: Array, terms: Iterable[tuple[float, Array | None]]) -> Array:
     return base
 
 
-def nystrom_step(rule: NystromRule, rates: Rates, q: Array, v: Array, w: Array | None, h: float) -> State:
+def nystrom_step(rule: NystromRule, rates: Rates, q: Array, v: Array, w: Array | None, h: float,
+                 t: float | None = None) -> State:
     """One step ``h`` [s] of ``rule`` (the equations of
-    :class:`~twolink_pin.simulation.tableaus.NystromRule`), sums in stage order."""
+    :class:`~twolink_pin.simulation.tableaus.NystromRule`), sums in stage order.  With a
+    start time ``t`` [s] the rates depend on time: ``rates(q, v, t_s)``, ``t_s = t + c_s h``
+    the stage's time."""
     r = rule.scaled(h)
     acc: list[Array] = []
     power: list[Array | None] = []
     for s in range(r.b.size):
         q_s = _combine(q, [(r.c[s], v), *zip(r.a_bar[s, :s], acc)])
         v_s = _combine(v, zip(r.a[s, :s], acc))
-        a_s, p_s = rates(q_s, v_s)
+        a_s, p_s = rates(q_s, v_s) if t is None else rates(q_s, v_s, t + r.c[s])
         acc.append(a_s)
         power.append(p_s)
     q_new = _combine(q + h * v, zip(r.b_bar, acc))
