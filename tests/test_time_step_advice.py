@@ -161,8 +161,11 @@ def test_the_pose_functions_take_a_stack_of_poses_row_by_row() -> None:
         for row, q in zip(stacked, poses, strict=True):
             np.testing.assert_array_equal(row, single(q))
         np.testing.assert_array_equal(batched(poses.tolist()), stacked)
-    with pytest.raises(StateError, match=r"q must have shape \(2,\) or \(P, 2\) \(joints joint1, joint2\)"):
-        arm.mass_matrix(np.zeros((3, 3)))
+    for bad in (np.zeros((3, 3)), np.zeros((0, 2))):
+        with pytest.raises(StateError, match=r"q must have shape \(2,\) or \(P, 2\) with P >= 1 \(joints joint1, "):
+            arm.mass_matrix(bad)
+    with pytest.raises(StateError, match=r"with P >= 1"):
+        potential_hessian(arm, np.zeros((0, 2)))
     with pytest.raises(StateError, match=r"q must be finite"):
         arm.gravity_torque([[0.0, math.nan]])
     with pytest.raises(StateError, match=r"overflows float64 at joint\(s\) joint1"):

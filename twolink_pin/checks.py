@@ -153,8 +153,8 @@ def poses(value: ArrayLike, name: str, joint_names: Sequence[str]) -> tuple[Floa
         return joint_vector(value, name, joint_names)[np.newaxis], False
     nv = len(joint_names)
     arr = finite_array(value, name)
-    if arr.shape[1] != nv:
-        raise StateError(f"{name} must have shape ({nv},) or (P, {nv}) (joints {', '.join(joint_names)}), "
+    if arr.shape[1] != nv or arr.shape[0] == 0:
+        raise StateError(f"{name} must have shape ({nv},) or (P, {nv}) with P >= 1 (joints {', '.join(joint_names)}), "
                          f"got shape {arr.shape}", name=name, expected=f"shape (P, {nv})", value=arr.shape)
     return arr, True
 
