@@ -21,7 +21,7 @@ from twolink_pin import PhysicsWarning, StateError, TwoLinkParameters, load_arm
 from twolink_pin.analysis import check_time_step, linearise, rk4_stability_radius, time_step_advice
 from twolink_pin.model.linearisation import rest_state_matrices
 from twolink_pin.model.parameters import Spring
-from twolink_pin.model.statics import gravity_stiffness, potential_hessian
+from twolink_pin.model.statics import gravity_stiffness, potential_hessian, static_residual
 from twolink_pin.reproduce.shipped import PAPER_SPRINGS
 from twolink_pin.simulation.time_step import (
     MONOTONE_ERROR,
@@ -155,7 +155,8 @@ def test_the_pose_functions_take_a_stack_of_poses_row_by_row() -> None:
     poses = np.array([[0.3, -0.4], [1.2, 0.9], [-1.0, 0.2]])
     for batched, single in ((arm.mass_matrix, arm.mass_matrix), (arm.gravity_torque, arm.gravity_torque),
                             (lambda q: gravity_stiffness(arm, q), lambda q: gravity_stiffness(arm, q)),
-                            (lambda q: potential_hessian(arm, q), lambda q: potential_hessian(arm, q))):
+                            (lambda q: potential_hessian(arm, q), lambda q: potential_hessian(arm, q)),
+                            (lambda q: static_residual(arm, q), lambda q: static_residual(arm, q))):
         stacked = batched(poses)
         assert stacked.shape[0] == 3
         for row, q in zip(stacked, poses, strict=True):

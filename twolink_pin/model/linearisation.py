@@ -27,7 +27,6 @@ from numpy.typing import ArrayLike
 from ..checks import FloatArray, joint_vector, poses
 from ..errors import StateError
 from .arm import Arm
-from .passive import spring_torque
 from .statics import potential_hessian, static_residual
 
 
@@ -124,7 +123,7 @@ def rest_state_matrices(arm: Arm, q: ArrayLike) -> FloatArray:
     """
     q, _ = poses(q, "q", arm.joint_names)
     with np.errstate(over="ignore", invalid="ignore"):
-        holding = arm.gravity_torque(q) - spring_torque(arm.stiffness, arm.rest_angles, q)
+        holding = static_residual(arm, q)  # G(q) + K (q - q0)
     for pose, tau in zip(q, holding, strict=True):
         _refuse_overflow(arm, pose, tau)
     nv = arm.nv

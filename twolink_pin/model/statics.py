@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from ..checks import FloatArray, joint_vector, poses
 from .arm import Arm
+from .passive import spring_torque
 
 
 @dataclass(frozen=True)
@@ -57,12 +58,13 @@ def holding_torque(arm: Arm, q: ArrayLike) -> HoldingTorque:
 
 
 def static_residual(arm: Arm, q: ArrayLike, tau: ArrayLike | None = None) -> FloatArray:
-    """``G(q) + K (q - q0) - tau`` [N m], shape ``(nv,)``: zero at an equilibrium under ``tau``."""
-    q = joint_vector(q, "q", arm.joint_names)
-    out = arm.gravity_torque(q) - arm.spring_torque(q)
+    """``G(q) + K (q - q0) - tau`` [N m]: zero at an equilibrium under ``tau``; ``(nv,)``
+    for a pose, ``(P, nv)`` for poses ``(P, nv)``."""
+    q, stacked = poses(q, "q", arm.joint_names)
+    out = arm.gravity_torque(q) - spring_torque(arm.stiffness, arm.rest_angles, q)
     if tau is not None:
         out = out - joint_vector(tau, "tau", arm.joint_names)
-    return out
+    return out if stacked else out[0]
 
 
 def gravity_stiffness(arm: Arm, q: ArrayLike) -> FloatArray:

@@ -89,6 +89,11 @@ def _excess_coefficients(u: _ComplexArray) -> NDArray[np.float64]:
     return c
 
 
+def _excess(c: NDArray[np.float64], powers: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``|R(r u)|^2 - 1`` per direction, from its coefficients ``c (N, 9)`` and ``r^0 .. r^8 (N, 9)``."""
+    return np.sum(c * powers, axis=1)
+
+
 def _left_of_the_axis(z: _ComplexArray) -> _ComplexArray:
     """The unit directions of ``z``, a positive real part (of rounding) set to zero."""
     u: _ComplexArray = np.where(z.real > 0.0, 1j * z.imag, z)
@@ -105,7 +110,7 @@ def _stability_radii(u: _ComplexArray) -> NDArray[np.float64]:
     r = 0.5 * (lo + hi)
     for _ in range(100):  # Newton's steps converge in about 6; bisection would take 50
         powers = r[:, np.newaxis] ** _POWERS
-        f = np.sum(c * powers, axis=1)
+        f = _excess(c, powers)
         lo, hi = np.where(f <= 0.0, r, lo), np.where(f > 0.0, r, hi)
         newton = r - f / np.sum(slope * powers[:, :-1], axis=1)
         step = np.where((newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
@@ -136,8 +141,7 @@ def _unstable(h: float, lam: _ComplexArray) -> NDArray[np.bool_]:
     ``|R|^2 - 1`` at ``h |lam|``, which is crossed once below 3)."""
     r = h * np.abs(lam)
     c = _excess_coefficients(_left_of_the_axis(lam))
-    with np.errstate(over="ignore", invalid="ignore"):
-        excess = np.sum(c * np.minimum(r, 3.0)[:, np.newaxis] ** _POWERS, axis=1)
+    excess = _excess(c, np.minimum(r, RK4_RADIUS_BRACKET[1])[:, np.newaxis] ** _POWERS)
     return (r > RK4_RADIUS_BRACKET[1]) | ((r >= RK4_RADIUS_BRACKET[0]) & (excess > 0.0))
 
 
@@ -209,11 +213,17 @@ def _accurate_steps(lam: _ComplexArray, decaying: NDArray[np.bool_], accuracy: f
 def _too_coarse(h: float, lam: _ComplexArray, decaying: NDArray[np.bool_], accuracy: float) -> NDArray[np.bool_]:
     """Whether a step ``h`` [s] is past each eigenvalue's accurate step, decided as
     :func:`_accurate_steps` finds it without the root: past the bound, past the first
-    scan step that errs, or inside the cell below it and erring."""
-    scan, k, found = _first_excess(lam, decaying, accuracy)
-    rows = np.arange(lam.shape[0])
-    inside = (h > scan[rows, k - 1]) & ~(_period_errors(h, lam) <= accuracy)
-    return np.where(found, (h >= scan[rows, k]) | inside, h > scan[:, -1])
+    scan step that errs, or inside the cell below it and erring (no scan for a step that
+    errs by less than :data:`MONOTONE_ERROR`)."""
+    error = _period_errors(h, lam)
+    # Below an error of MONOTONE_ERROR no smaller step errs more: such a step needs no scan.
+    coarse = ~((error <= min(accuracy, MONOTONE_ERROR)) & (h <= _accuracy_bounds(lam, decaying)))
+    if np.any(coarse):
+        scan, k, found = _first_excess(lam[coarse], decaying[coarse], accuracy)
+        rows = np.arange(k.shape[0])
+        inside = (h > scan[rows, k - 1]) & ~(error[coarse] <= accuracy)
+        coarse[coarse] = np.where(found, (h >= scan[rows, k]) | inside, h > scan[:, -1])
+    return coarse
 
 
 @dataclass(frozen=True)
@@ -330,9 +340,7 @@ def check_time_step(arm: Arm, dt: float, q: ArrayLike | None = None, *, accuracy
     accuracy = _accuracy(accuracy)
     eigenvalues = np.linalg.eigvals(rest_state_matrices(arm, poses)).astype(complex)  # (P, 2 nv)
     lam, decaying, owner, _ = _modes(eigenvalues)
-    # Below an error of MONOTONE_ERROR no smaller step errs more: such a step needs no scan.
-    coarse = ~((_period_errors(dt, lam) <= min(accuracy, MONOTONE_ERROR)) & (dt <= _accuracy_bounds(lam, decaying)))
-    coarse[coarse] = _too_coarse(dt, lam[coarse], decaying[coarse], accuracy)
+    coarse = _too_coarse(dt, lam, decaying, accuracy)
     coarse[decaying] |= _unstable(dt, lam[decaying])
     flagged = [advice_from_eigenvalues(eigenvalues[p], accuracy, poses[p]) for p in np.unique(owner[coarse])]
     if not flagged:

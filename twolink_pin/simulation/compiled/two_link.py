@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...model.parameters import TwoLinkParameters
 from ...model.planar import FIELDS, INDEX, PlanarTwoLink
-from ..tableaus import FIXED_STEP
+from ..tableaus import FIXED_STEP, NystromRule
 from ._cache import CACHE
 
 if TYPE_CHECKING:
@@ -475,27 +475,25 @@ MAX_STAGES = 4
 
 
 def lane_weights(method: str, h: float) -> tuple[float, ...]:
-    """The weights of ``method``'s rule scaled by the step ``h`` [s] as the lane kernel
-    reads them, ``c (4), a_bar (6), a (6), b (4), b_bar (4)`` in one flat tuple (the lower
-    triangles row by row, zeros past the rule's stages; flat: a nested tuple does not
-    pass into numba's parallel loop): :meth:`NystromRule.scaled`'s products."""
-    weights, squared = _unit_weights(method)
-    return tuple((weights * np.where(squared, h * h, h)).tolist())
+    """The weights of ``method``'s rule scaled by the step ``h`` [s]
+    (:meth:`NystromRule.scaled`) as the lane kernel reads them, ``c (4), a_bar (6), a (6),
+    b (4), b_bar (4)`` in one flat tuple (the lower triangles row by row, zeros past the
+    rule's stages; flat: a nested tuple does not pass into numba's parallel loop)."""
+    r = _four_stages(method).scaled(h)
+    return tuple(np.concatenate([r.c, r.a_bar[_LOWER], r.a[_LOWER], r.b, r.b_bar]).tolist())
+
+
+_LOWER = np.tril_indices(MAX_STAGES, -1)
 
 
 @functools.cache
-def _unit_weights(method: str) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`lane_weights` for ``h = 1``, and which entries scale with ``h^2`` (``a_bar``, ``b_bar``)."""
+def _four_stages(method: str) -> NystromRule:
+    """``method``'s rule with stages of zero weight up to :data:`MAX_STAGES`."""
     rule = FIXED_STEP[method]
-    stages = rule.b.size
-    assert stages <= MAX_STAGES and rule.c[0] == 0.0, "the lane kernel takes explicit rules of at most 4 stages"
-    pad = MAX_STAGES - stages
-    a, a_bar = np.pad(rule.a, (0, pad)), np.pad(rule.a_bar, (0, pad))
-    rows, cols = np.tril_indices(MAX_STAGES, -1)
-    parts = (np.pad(rule.c, (0, pad)), a_bar[rows, cols], a[rows, cols], np.pad(rule.b, (0, pad)),
-             np.pad(rule.b_bar, (0, pad)))
-    squared = np.concatenate([np.full(x.size, i in (1, 4)) for i, x in enumerate(parts)])
-    return np.concatenate(parts), squared
+    pad = MAX_STAGES - rule.b.size
+    assert pad >= 0 and rule.c[0] == 0.0, "the lane kernel takes explicit rules of at most 4 stages"
+    c, a, a_bar, b, b_bar = (np.pad(x, (0, pad)) for x in (rule.c, rule.a, rule.a_bar, rule.b, rule.b_bar))
+    return NystromRule(c, a, a_bar, b, b_bar, rule.order)
 
 
 @numba.njit(cache=CACHE, nogil=True, error_model="numpy", inline="always")
